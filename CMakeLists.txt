@@ -1,0 +1,66 @@
+cmake_minimum_required(VERSION 3.18...3.31)
+project(alexcore LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(ALEXCORE_PYTHON "Build the nanobind module alexcore._core" ON)
+option(ALEXCORE_TESTS "Build the C++ unit tests (GoogleTest, ctest)" OFF)
+option(ALEXCORE_BENCH "Build the C++ benchmarks (Google Benchmark)" OFF)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(SUNDIALS 6 REQUIRED)
+find_package(Ceres REQUIRED)
+
+# The core: every algorithm is one file under cpp/src.
+file(GLOB_RECURSE ALEXCORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/*.cpp)
+add_library(alexcore_core STATIC ${ALEXCORE_SOURCES})
+target_include_directories(alexcore_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cpp/include)
+target_link_libraries(alexcore_core PUBLIC Eigen3::Eigen
+  SUNDIALS::idas_shared SUNDIALS::nvecserial_shared
+  SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
+  Ceres::ceres)
+target_compile_options(alexcore_core PRIVATE -Wall -Wextra)
+
+if(ALEXCORE_PYTHON)
+  find_package(Python 3.9 COMPONENTS Interpreter Development.Module REQUIRED)
+  execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
+                  OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
+  find_package(nanobind CONFIG REQUIRED)
+  file(GLOB ALEXCORE_BINDINGS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bindings/*.cpp)
+  nanobind_add_module(_core NB_STATIC ${ALEXCORE_BINDINGS})
+  target_link_libraries(_core PRIVATE alexcore_core)
+  if(SKBUILD)
+    install(TARGETS _core LIBRARY DESTINATION alexcore)
+  else()
+    # Developer build: put the module beside the package sources, so that
+    # PYTHONPATH=python finds it without an install.
+    set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python/alexcore)
+  endif()
+endif()
+
+if(ALEXCORE_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  file(GLOB ALEXCORE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/cpp/*.cpp)
+  add_executable(alexcore_tests ${ALEXCORE_TEST_SOURCES})
+  target_link_libraries(alexcore_tests PRIVATE alexcore_core GTest::gtest_main)
+  target_compile_definitions(alexcore_tests PRIVATE ALEXCORE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/python/alexcore/data")
+  include(GoogleTest)
+  gtest_discover_tests(alexcore_tests)
+endif()
+
+if(ALEXCORE_BENCH)
+  find_package(benchmark REQUIRED)
+  file(GLOB ALEXCORE_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cpp)
+  foreach(src ${ALEXCORE_BENCH_SOURCES})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} ${src})
+    target_link_libraries(${name} PRIVATE alexcore_core benchmark::benchmark)
+    target_compile_definitions(${name} PRIVATE ALEXCORE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/python/alexcore/data")
+  endforeach()
+endif()

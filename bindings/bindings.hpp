@@ -1,0 +1,6 @@
+// Each file of bindings/ binds one part of the core; module.cpp calls them all.
+#pragma once
+
+#include <nanobind/nanobind.h>
+
+void bind_multibody(nanobind::module_& m);

@@ -1,0 +1,63 @@
+// Rigid-body algorithms: free functions over (Model, Data), as in Pinocchio.
+// Inputs are not checked here (they run in the integrator's inner loop);
+// check_configuration / check_velocity do that at the API boundary.
+#pragma once
+
+#include <vector>
+
+#include "alexcore/model.hpp"
+
+namespace alexcore {
+
+// Per-joint kinematics: child pose in the joint frame, motion subspace,
+// joint velocity and bias acceleration (all in the child frame).
+void joint_calc(const Joint& joint, const VectorX& q, SE3& M_J, Matrix6x& S);
+Motion joint_bias(const Joint& joint, const VectorX& q, const VectorX& v);
+
+// configuration.cpp
+VectorX neutral(const Model& model);
+VectorX integrate(const Model& model, const VectorX& q, const VectorX& v);
+VectorX difference(const Model& model, const VectorX& q0, const VectorX& q1);
+VectorX normalize(const Model& model, const VectorX& q);
+// q_dot = tangent_map(q) * v (nq x nv): quaternion kinematics for integrators.
+MatrixX tangent_map(const Model& model, const VectorX& q);
+void check_configuration(const Model& model, const VectorX& q);
+void check_velocity(const Model& model, const VectorX& v, const char* what = "v");
+
+// forward_kinematics.cpp: poses; with v velocities; with a accelerations.
+void forward_kinematics(const Model& model, Data& data, const VectorX& q);
+void forward_kinematics(const Model& model, Data& data, const VectorX& q, const VectorX& v);
+void forward_kinematics(const Model& model, Data& data, const VectorX& q, const VectorX& v,
+                        const VectorX& a);
+
+// points.cpp: body-fixed points after forward_kinematics.
+Vector3 point_position(const Data& data, int body, const Vector3& point);
+Vector3 point_velocity(const Data& data, int body, const Vector3& point);
+// Classical acceleration of the point in the world frame (needs the accelerations).
+Vector3 point_acceleration(const Data& data, int body, const Vector3& point);
+
+// jacobian.cpp (after forward_kinematics with q).
+void body_jacobian(const Model& model, const Data& data, int body, ReferenceFrame frame,
+                   MatrixX& J);
+// World-frame linear-velocity Jacobian (3 x nv) of a body-fixed point.
+void point_jacobian(const Model& model, const Data& data, int body, const Vector3& point,
+                    MatrixX& J);
+
+// rnea.cpp: tau = M(q) a + h(q, v) - sum J^T fext, fext per body in the body frame.
+const VectorX& rnea(const Model& model, Data& data, const VectorX& q, const VectorX& v,
+                    const VectorX& a, const std::vector<Force>* fext = nullptr);
+const VectorX& nonlinear_effects(const Model& model, Data& data, const VectorX& q,
+                                 const VectorX& v);
+// crba.cpp: joint-space mass matrix, both triangles filled.
+const MatrixX& crba(const Model& model, Data& data, const VectorX& q);
+// aba.cpp: forward dynamics.
+const VectorX& aba(const Model& model, Data& data, const VectorX& q, const VectorX& v,
+                   const VectorX& tau, const std::vector<Force>* fext = nullptr);
+
+// energy.cpp
+double kinetic_energy(const Model& model, Data& data, const VectorX& q, const VectorX& v);
+double potential_energy(const Model& model, Data& data, const VectorX& q);
+// Total linear and angular momentum about the world origin, world frame [p; L].
+Vector6 momentum(const Model& model, Data& data, const VectorX& q, const VectorX& v);
+
+}  // namespace alexcore

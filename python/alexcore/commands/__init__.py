@@ -1,0 +1,1 @@
+"""Subcommands of the ``alexcore`` command, one module each (see cli.py)."""

@@ -1,0 +1,284 @@
+"""Model files (TOML) and the MJCF export.
+
+A model file describes the tree in its *design configuration*: every body's
+frame origin, every point, as coordinates in the rig frame (the root body's
+frame at q = neutral), or in a named design frame with ``{frame = "canopy",
+p = [x, y, z]}``. The loader turns them into joint placements relative to the
+parent body and inertias in body frames, so the file reads like the reference
+sheet. See ``data/alex.toml`` and docs/model-format.md.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from . import _core
+
+DATA_DIR = Path(__file__).parent / "data"
+
+
+class ModelFileError(ValueError):
+    """A model file that cannot be read; the message names the file and the entry."""
+
+
+def rpy_matrix(rpy) -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return Rz @ Ry @ Rx
+
+
+@dataclass
+class Site:
+    """A named point fixed to a body, in that body's frame."""
+    name: str
+    body: str
+    p: np.ndarray
+
+
+@dataclass
+class ModelDescription:
+    """What a model file says, resolved to body frames; ``model`` is the C++ tree."""
+    name: str
+    model: _core.Model
+    sites: dict[str, Site]
+    design_frames: dict[str, tuple[np.ndarray, np.ndarray]]   # body -> (R, origin) in the rig frame
+    q_design: np.ndarray
+    raw: dict = field(repr=False, default_factory=dict)
+    source: str = "<memory>"
+
+    def site(self, name: str) -> Site:
+        try:
+            return self.sites[name]
+        except KeyError:
+            raise ModelFileError(f"{self.source}: no site named '{name}' (have: {', '.join(self.sites)})") from None
+
+
+class _Resolver:
+    """Turns point specs of a model file into rig-frame coordinates."""
+
+    def __init__(self, frames: dict, source: str):
+        self.source = source
+        self.frames = {"rig": (np.eye(3), np.zeros(3))}
+        for name, spec in frames.items():
+            R = rpy_matrix(np.radians(spec.get("rpy_deg", [0, 0, 0])))
+            self.frames[name] = (R, self.point(spec.get("origin", [0, 0, 0]), f"frames.{name}.origin"))
+
+    def _vec(self, value, where) -> np.ndarray:
+        a = np.asarray(value, dtype=float)
+        if a.shape != (3,) or not np.all(np.isfinite(a)):
+            raise ModelFileError(f"{self.source}: {where} must be three finite numbers, got {value!r}")
+        return a
+
+    def point(self, spec, where) -> np.ndarray:
+        if isinstance(spec, dict):
+            frame = spec.get("frame", "rig")
+            if frame not in self.frames:
+                raise ModelFileError(f"{self.source}: {where} names unknown frame '{frame}'")
+            R, o = self.frames[frame]
+            return o + R @ self._vec(spec.get("p"), where)
+        return self._vec(spec, where)
+
+    def direction(self, spec, where) -> np.ndarray:
+        if isinstance(spec, dict):
+            frame = spec.get("frame", "rig")
+            if frame not in self.frames:
+                raise ModelFileError(f"{self.source}: {where} names unknown frame '{frame}'")
+            return self.frames[frame][0] @ self._vec(spec.get("d"), where)
+        return self._vec(spec, where)
+
+
+def _inertia(spec, mass, R_body, o_body, res: _Resolver, where):
+    """(com, I_com) in the body frame from an inertia spec of the model file."""
+    if isinstance(spec, list):
+        a = np.asarray(spec, dtype=float)
+        I = np.diag(a) if a.shape == (3,) else a
+        if I.shape != (3, 3):
+            raise ModelFileError(f"{res.source}: {where}.inertia must be 3 numbers or a 3x3 matrix")
+        return None, I
+    if not isinstance(spec, dict) or len(spec) != 1:
+        raise ModelFileError(f"{res.source}: {where}.inertia must be a list or one of cuboid/rod/point_masses/triangle")
+    (kind, value), = spec.items()
+    to_body = lambda p: R_body.T @ (p - o_body)
+    if kind == "cuboid":
+        lx, ly, lz = value
+        return None, mass / 12.0 * np.diag([ly**2 + lz**2, lx**2 + lz**2, lx**2 + ly**2])
+    if kind == "rod":
+        a, b = (to_body(res.point(p, f"{where}.inertia.rod")) for p in value)
+        L = np.linalg.norm(b - a)
+        if L <= 0:
+            raise ModelFileError(f"{res.source}: {where}: rod of zero length")
+        u = (b - a) / L
+        # A thin rod has no inertia about its axis; keep a small one so the
+        # inertia stays positive definite (the rods never spin about it).
+        Iperp = mass * L**2 / 12.0
+        I = Iperp * (np.eye(3) - np.outer(u, u)) + 1e-4 * Iperp * np.outer(u, u)
+        return 0.5 * (a + b), I
+    if kind in ("point_masses", "triangle"):
+        pts = np.array([to_body(res.point(p, f"{where}.inertia.{kind}")) for p in value])
+        if kind == "triangle":  # a plate of thickness 0: m/3 at each edge midpoint
+            if len(pts) != 3:
+                raise ModelFileError(f"{res.source}: {where}.inertia.triangle needs three vertices")
+            pts = 0.5 * (pts + np.roll(pts, -1, axis=0))
+        c = pts.mean(axis=0)
+        m = mass / len(pts)
+        I = sum(m * (np.dot(r, r) * np.eye(3) - np.outer(r, r)) for r in pts - c)
+        return c, I
+    raise ModelFileError(f"{res.source}: {where}.inertia: unknown kind '{kind}'")
+
+
+def load_model(path_or_dict, source: str | None = None) -> ModelDescription:
+    """Read a model file (TOML path, or an already parsed dict)."""
+    if isinstance(path_or_dict, dict):
+        raw, source = path_or_dict, source or "<dict>"
+    else:
+        path = Path(path_or_dict)
+        source = str(path)
+        try:
+            raw = tomllib.loads(path.read_text())
+        except FileNotFoundError:
+            raise ModelFileError(f"{source}: no such model file") from None
+        except tomllib.TOMLDecodeError as e:
+            raise ModelFileError(f"{source}: not valid TOML: {e}") from None
+    res = _Resolver(raw.get("frames", {}), source)
+    bodies = raw.get("body", [])
+    if not bodies:
+        raise ModelFileError(f"{source}: no [[body]] entries")
+    builder = _core.ModelBuilder()
+    meta = raw.get("model", {})
+    if "gravity" in meta:
+        builder.set_gravity(res._vec(meta["gravity"], "model.gravity"))
+    design: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    for k, b in enumerate(bodies):
+        where = f"body[{k}]" + (f" '{b['name']}'" if "name" in b else "")
+        for key in ("name", "joint", "mass", "inertia"):
+            if key not in b:
+                raise ModelFileError(f"{source}: {where} has no '{key}'")
+        name, parent = b["name"], b.get("parent", "world")
+        R = rpy_matrix(np.radians(b.get("rpy_deg", [0, 0, 0])))
+        if "frame" in b:  # body axes = a named design frame's axes
+            if b["frame"] not in res.frames:
+                raise ModelFileError(f"{source}: {where} names unknown frame '{b['frame']}'")
+            R = res.frames[b["frame"]][0]
+        o = res.point(b.get("origin", [0, 0, 0]), f"{where}.origin")
+        if parent == "world":
+            Rp, op = np.eye(3), np.zeros(3)
+        elif parent in design:
+            Rp, op = design[parent]
+        else:
+            raise ModelFileError(f"{source}: {where}: unknown parent '{parent}' (parents come first; no cycles)")
+        com, I = _inertia(b["inertia"], float(b["mass"]), R, o, res, where)
+        if "com" in b:
+            com = R.T @ (res.point(b["com"], f"{where}.com") - o)
+        if com is None:
+            com = np.zeros(3)
+        axis = R.T @ res.direction(b.get("axis", [1, 0, 0]), f"{where}.axis")
+        # A universal joint's second axis turns with the first rotation; at the
+        # design configuration that frame is the body frame.
+        axis2 = R.T @ res.direction(b.get("axis2", [0, 1, 0]), f"{where}.axis2")
+        try:
+            builder.add_body(name, parent, b["joint"], Rp.T @ R, Rp.T @ (o - op), float(b["mass"]),
+                             com, I, axis, axis2)
+        except ValueError as e:
+            raise ModelFileError(f"{source}: {e}") from None
+        design[name] = (R, o)
+    model = builder.build()
+    sites = {}
+    for name, s in raw.get("sites", {}).items():
+        if s.get("body") not in design:
+            raise ModelFileError(f"{source}: site '{name}' names unknown body '{s.get('body')}'")
+        R, o = design[s["body"]]
+        sites[name] = Site(name, s["body"], R.T @ (res.point(s.get("p"), f"sites.{name}.p") - o))
+    return ModelDescription(meta.get("name", Path(source).stem), model, sites, design,
+                            _core.neutral(model), raw, source)
+
+
+def alex_model_description() -> ModelDescription:
+    """The built-in ALEX model (data/alex.toml)."""
+    return load_model(DATA_DIR / "alex.toml")
+
+
+def alex_model() -> _core.Model:
+    """The built-in ALEX tree as a Model."""
+    return alex_model_description().model
+
+
+def _fmt(a) -> str:
+    return " ".join(f"{x:.17g}" for x in np.ravel(a))
+
+
+def to_mjcf(model: _core.Model, path=None, name: str = "alexcore", equalities: str = "") -> str:
+    """Export the tree as MuJoCo MJCF, loadable by MuJoCo and by Pinocchio.
+
+    Joints are written in alexcore's q/v order (a universal joint as two
+    hinges in one body), so q and v pass between the libraries unchanged but
+    for quaternion order (MuJoCo: w first). ``equalities`` is extra MJCF for
+    the <equality>/<tendon> sections (used by the constrained export).
+    """
+    children: dict[int, list[int]] = {}
+    for i in range(model.nbodies):
+        children.setdefault(model.body(i)["parent"], []).append(i)
+
+    def quat_wxyz(R):
+        w = math.sqrt(max(0.0, 1 + R[0, 0] + R[1, 1] + R[2, 2])) / 2
+        if w > 1e-6:
+            return [w, (R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w)]
+        # 180-degree rotation: take the axis from the largest diagonal term.
+        k = int(np.argmax(np.diag(R)))
+        i, j = (k + 1) % 3, (k + 2) % 3
+        s = math.sqrt(max(0.0, 1 + R[k, k] - R[i, i] - R[j, j])) * 2
+        q = [0.0, 0.0, 0.0, 0.0]
+        q[1 + k] = s / 4
+        q[1 + i] = (R[i, k] + R[k, i]) / s
+        q[1 + j] = (R[j, k] + R[k, j]) / s
+        q[0] = (R[j, i] - R[i, j]) / s
+        return q
+
+    lines = []
+
+    def emit(i, depth):
+        b = model.body(i)
+        pad = "  " * depth
+        lines.append(f'{pad}<body name={quoteattr(b["name"])} pos="{_fmt(b["placement_t"])}" '
+                     f'quat="{_fmt(quat_wxyz(b["placement_R"]))}">')
+        I = b["inertia"]
+        lines.append(f'{pad}  <inertial pos="{_fmt(b["com"])}" mass="{b["mass"]:.17g}" '
+                     f'fullinertia="{_fmt([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])}"/>')
+        jn = b["name"]
+        kind = b["joint"]
+        if kind == "free":
+            lines.append(f'{pad}  <freejoint name={quoteattr(jn)}/>')
+        elif kind == "revolute":
+            lines.append(f'{pad}  <joint name={quoteattr(jn)} type="hinge" axis="{_fmt(b["axis"])}"/>')
+        elif kind == "prismatic":
+            lines.append(f'{pad}  <joint name={quoteattr(jn)} type="slide" axis="{_fmt(b["axis"])}"/>')
+        elif kind == "spherical":
+            lines.append(f'{pad}  <joint name={quoteattr(jn)} type="ball"/>')
+        elif kind == "universal":
+            lines.append(f'{pad}  <joint name={quoteattr(jn + "_1")} type="hinge" axis="{_fmt(b["axis"])}"/>')
+            lines.append(f'{pad}  <joint name={quoteattr(jn + "_2")} type="hinge" axis="{_fmt(b["axis2"])}"/>')
+        for c in children.get(i, []):
+            emit(c, depth + 1)
+        lines.append(f"{pad}</body>")
+
+    for root in children.get(-1, []):
+        emit(root, 2)
+    g = model.gravity
+    xml = "\n".join([
+        f'<mujoco model={quoteattr(name)}>',
+        '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
+        f'  <option gravity="{_fmt(g)}" integrator="RK4" timestep="0.001"/>',
+        '  <worldbody>', *lines, '  </worldbody>',
+        equalities,
+        '</mujoco>', ""])
+    if path is not None:
+        Path(path).write_text(xml)
+    return xml
