@@ -98,26 +98,32 @@ VectorX normalize(const Model& model, const VectorX& q) {
   return out;
 }
 
-MatrixX tangent_map(const Model& model, const VectorX& q) {
-  MatrixX T = MatrixX::Zero(model.nq, model.nv);
+void tangent_apply(const Model& model, const VectorX& q, const VectorX& w, Eigen::Ref<VectorX> qdot) {
   for (const Joint& j : model.joints) {
     const int iq = j.idx_q, iv = j.idx_v;
     const int k = quat_offset(j);
     if (k < 0) {
-      T.block(iq, iv, j.nq, j.nv).setIdentity();
+      qdot.segment(iq, j.nq) = w.segment(iv, j.nv);
       continue;
     }
     const int iw = (j.type == JointType::FreeFlyer) ? iv + 3 : iv;
-    const double x = q[k], y = q[k + 1], z = q[k + 2], w = q[k + 3];
     // d/dt [x y z w] = 1/2 quat * (omega, 0), omega in the child frame.
-    Eigen::Matrix<double, 4, 3> G;
-    G << w, -z, y,
-         z, w, -x,
-        -y, x, w,
-        -x, -y, -z;
-    T.block<4, 3>(k, iw) = 0.5 * G;
+    const Quaternion quat = ConstQuatMap(q.data() + k);
+    const Quaternion rate = quat * Quaternion(0.0, w[iw], w[iw + 1], w[iw + 2]);
+    qdot.segment<4>(k) = 0.5 * rate.coeffs();
     if (j.type == JointType::FreeFlyer)  // position rate = R * v_local
-      T.block<3, 3>(iq, iv) = ConstQuatMap(q.data() + k).normalized().toRotationMatrix();
+      qdot.segment<3>(iq) = quat.normalized().toRotationMatrix() * w.segment<3>(iv);
+  }
+}
+
+MatrixX tangent_map(const Model& model, const VectorX& q) {
+  MatrixX T(model.nq, model.nv);
+  VectorX e = VectorX::Zero(model.nv), col(model.nq);
+  for (int c = 0; c < model.nv; ++c) {
+    e[c] = 1.0;
+    tangent_apply(model, q, e, col);
+    T.col(c) = col;
+    e[c] = 0.0;
   }
   return T;
 }

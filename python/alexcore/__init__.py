@@ -8,6 +8,8 @@ from ._core import (Data, Model, ModelBuilder, ModelError, SimulationError, aba,
                     crba, difference, forward_kinematics, integrate, kinetic_energy, momentum,
                     neutral, nonlinear_effects, normalize, point_acceleration, point_jacobian,
                     point_position, point_velocity, potential_energy, rnea, tangent_map)
+from ._core import InputTable, SimulationOptions, System, lock_relative_motion, simulate_dae
+from .system import SimulationResult, SystemDescription, alex_system, load_system
 from .model import ModelDescription, ModelFileError, alex_model, alex_model_description, load_model, to_mjcf
 
 __version__ = "0.1.0"

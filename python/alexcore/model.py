@@ -79,6 +79,9 @@ class _Resolver:
         return a
 
     def point(self, spec, where) -> np.ndarray:
+        if isinstance(spec, dict) and "lerp" in spec:   # P0 + s (P1 - P0)
+            p0, p1 = (self.point(x, f"{where}.lerp") for x in spec["lerp"])
+            return p0 + float(spec.get("s", 0.5)) * (p1 - p0)
         if isinstance(spec, dict):
             frame = spec.get("frame", "rig")
             if frame not in self.frames:
@@ -193,6 +196,9 @@ def load_model(path_or_dict, source: str | None = None) -> ModelDescription:
     model = builder.build()
     sites = {}
     for name, s in raw.get("sites", {}).items():
+        if s.get("body") == "world":
+            sites[name] = Site(name, "world", res.point(s.get("p"), f"sites.{name}.p"))
+            continue
         if s.get("body") not in design:
             raise ModelFileError(f"{source}: site '{name}' names unknown body '{s.get('body')}'")
         R, o = design[s["body"]]
@@ -215,14 +221,19 @@ def _fmt(a) -> str:
     return " ".join(f"{x:.17g}" for x in np.ravel(a))
 
 
-def to_mjcf(model: _core.Model, path=None, name: str = "alexcore", equalities: str = "") -> str:
+def to_mjcf(model: _core.Model, path=None, name: str = "alexcore", extra: str = "",
+            joint_attrs: dict | None = None, sites: dict | None = None, timestep: float = 0.001) -> str:
     """Export the tree as MuJoCo MJCF, loadable by MuJoCo and by Pinocchio.
 
     Joints are written in alexcore's q/v order (a universal joint as two
     hinges in one body), so q and v pass between the libraries unchanged but
-    for quaternion order (MuJoCo: w first). ``equalities`` is extra MJCF for
-    the <equality>/<tendon> sections (used by the constrained export).
+    for quaternion order (MuJoCo: w first). The constrained export
+    (alexcore.mjcf) adds ``extra`` MJCF sections (tendons, equalities,
+    actuators), per-joint attributes ``joint_attrs[(body, dof)]`` (e.g.
+    damping) and ``sites[body] = [(name, point), ...]``.
     """
+    joint_attrs = joint_attrs or {}
+    sites = sites or {}
     children: dict[int, list[int]] = {}
     for i in range(model.nbodies):
         children.setdefault(model.body(i)["parent"], []).append(i)
@@ -254,17 +265,19 @@ def to_mjcf(model: _core.Model, path=None, name: str = "alexcore", equalities: s
                      f'fullinertia="{_fmt([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])}"/>')
         jn = b["name"]
         kind = b["joint"]
+        attr = lambda dof: joint_attrs.get((jn, dof), "")
         if kind == "free":
             lines.append(f'{pad}  <freejoint name={quoteattr(jn)}/>')
-        elif kind == "revolute":
-            lines.append(f'{pad}  <joint name={quoteattr(jn)} type="hinge" axis="{_fmt(b["axis"])}"/>')
-        elif kind == "prismatic":
-            lines.append(f'{pad}  <joint name={quoteattr(jn)} type="slide" axis="{_fmt(b["axis"])}"/>')
+        elif kind in ("revolute", "prismatic"):
+            mj = "hinge" if kind == "revolute" else "slide"
+            lines.append(f'{pad}  <joint name={quoteattr(jn)} type="{mj}" axis="{_fmt(b["axis"])}" {attr(0)}/>')
         elif kind == "spherical":
-            lines.append(f'{pad}  <joint name={quoteattr(jn)} type="ball"/>')
+            lines.append(f'{pad}  <joint name={quoteattr(jn)} type="ball" {attr(0)}/>')
         elif kind == "universal":
-            lines.append(f'{pad}  <joint name={quoteattr(jn + "_1")} type="hinge" axis="{_fmt(b["axis"])}"/>')
-            lines.append(f'{pad}  <joint name={quoteattr(jn + "_2")} type="hinge" axis="{_fmt(b["axis2"])}"/>')
+            lines.append(f'{pad}  <joint name={quoteattr(jn + "_1")} type="hinge" axis="{_fmt(b["axis"])}" {attr(0)}/>')
+            lines.append(f'{pad}  <joint name={quoteattr(jn + "_2")} type="hinge" axis="{_fmt(b["axis2"])}" {attr(1)}/>')
+        for site_name, p in sites.get(jn, []):
+            lines.append(f'{pad}  <site name={quoteattr(site_name)} pos="{_fmt(p)}"/>')
         for c in children.get(i, []):
             emit(c, depth + 1)
         lines.append(f"{pad}</body>")
@@ -275,9 +288,10 @@ def to_mjcf(model: _core.Model, path=None, name: str = "alexcore", equalities: s
     xml = "\n".join([
         f'<mujoco model={quoteattr(name)}>',
         '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
-        f'  <option gravity="{_fmt(g)}" integrator="RK4" timestep="0.001"/>',
-        '  <worldbody>', *lines, '  </worldbody>',
-        equalities,
+        f'  <option gravity="{_fmt(g)}" integrator="RK4" timestep="{timestep}"/>',
+        '  <worldbody>', *[f'    <site name={quoteattr(n)} pos="{_fmt(p)}"/>' for n, p in sites.get("world", [])],
+        *lines, '  </worldbody>',
+        extra,
         '</mujoco>', ""])
     if path is not None:
         Path(path).write_text(xml)

@@ -21,6 +21,7 @@ VectorX difference(const Model& model, const VectorX& q0, const VectorX& q1);
 VectorX normalize(const Model& model, const VectorX& q);
 // q_dot = tangent_map(q) * v (nq x nv): quaternion kinematics for integrators.
 MatrixX tangent_map(const Model& model, const VectorX& q);
+void tangent_apply(const Model& model, const VectorX& q, const VectorX& w, Eigen::Ref<VectorX> qdot);
 void check_configuration(const Model& model, const VectorX& q);
 void check_velocity(const Model& model, const VectorX& v, const char* what = "v");
 

@@ -1,0 +1,98 @@
+// The constrained equations of motion as a DAE for SUNDIALS IDAS, in the
+// stabilised index-2 form of Gear, Gupta and Leimkuhler (GGL):
+//
+//   q' = T(q) (v - G^T mu_g) - quat mu_quat      (nq)   kinematics, projected
+//   M(q) v' + h(q, v) - Q(t, q, v) - G^T lambda  (nv)   dynamics, by RNEA
+//   G(q) v                                       (nc)   velocity constraints
+//   g(q); (|quat|^2 - 1) / 2 per quaternion      (nc + nquat) position constraints
+//
+// y = [q, v, lambda, mu]. The position constraints and unit quaternions hold
+// to the Newton tolerance at every step (no drift), and the index is 2, which
+// IDA integrates reliably with the algebraic variables excluded from the
+// error test. See docs/dae.md.
+#pragma once
+
+#include <chrono>
+#include <string>
+
+#include "alexcore/system.hpp"
+
+namespace alexcore {
+
+struct SimulationOptions {
+  double rtol = 1e-6;
+  double atol_q = 1e-8;   // positions [m], angles [rad], quaternions
+  double atol_v = 1e-6;   // velocities
+  double max_step = 0.0;  // 0: no limit
+  long max_steps = 2'000'000;  // over the whole run
+  double max_wall_s = 0.0;     // 0: no limit; else the run ends with SimulationError
+};
+
+struct SimulationStats {
+  long steps = 0, residual_evals = 0, jacobian_evals = 0, error_test_fails = 0, nonlinear_fails = 0;
+  double wall_s = 0.0;
+  double max_drift_m = 0.0;    // worst position-constraint violation at the outputs [m]
+  double max_drift_rad = 0.0;  // worst orientation-constraint violation [rad]
+};
+
+struct Trajectory {
+  VectorX t;
+  MatrixX q;       // N x nq
+  MatrixX v;       // N x nv
+  MatrixX vdot;    // N x nv
+  MatrixX lambda;  // N x nc (constraint forces, in the units of the rows)
+  SimulationStats stats;
+};
+
+struct State {
+  VectorX q, v;
+};
+
+// Layout of the DAE vector.
+struct DaeLayout {
+  int nq, nv, nc, nquat;
+  std::vector<int> quat_offsets;  // index in q of each quaternion
+  int size() const { return nq + nv + nc + nc + nquat; }
+  int iv() const { return nq; }
+  int ilambda() const { return nq + nv; }
+  int imu() const { return nq + nv + nc; }
+  explicit DaeLayout(const System& sys);
+};
+
+// Workspace of the residual: all buffers sized once.
+struct DaeWorkspace {
+  DaeWorkspace(const System& sys, const VectorX& params, const InputTable& inputs);
+  const System& sys;
+  const VectorX& p;
+  const InputTable& inputs;
+  DaeLayout layout;
+  Data data;
+  std::vector<Force> fext;
+  VectorX tau_f, u, g, q, v, qd, vd, w;
+  MatrixX G;
+  long evals = 0;
+  std::chrono::steady_clock::time_point deadline;
+  bool has_deadline = false;
+};
+
+// F(t, y, y') for IDA; returns false if it is not finite (IDA then cuts the step).
+bool dae_residual(DaeWorkspace& ws, double t, const double* y, const double* yp, double* r);
+
+// Constraint violation of g in metres (coincidence, distance rows) and radians (perpendicularity rows).
+void constraint_drift(const System& sys, const VectorX& g, double& metres, double& radians);
+
+// Consistent initial conditions: q projected onto g(q) = 0 (Gauss-Newton,
+// minimum-norm steps), v onto G v = 0, then v' and lambda from the KKT
+// system. Throws ModelError for redundant constraints or a violation that
+// cannot be repaired, naming the constraints.
+struct ConsistentState {
+  VectorX q, v, vdot, lambda;
+};
+ConsistentState consistent_state(const System& sys, const VectorX& params, const InputTable& inputs,
+                                 double t0, const VectorX& q0, const VectorX& v0);
+
+// Integrates from x0 at t_out[0] and reports the state at every t_out.
+Trajectory simulate(const System& sys, const VectorX& params, const InputTable& inputs,
+                    const State& x0, const VectorX& t_out, const SimulationOptions& opt = {});
+
+}  // namespace alexcore

@@ -1,0 +1,185 @@
+// A constrained multibody system: a kinematic tree (Model) closed by loop
+// constraints, loaded by force elements, driven by input channels, with
+// named parameters. Like Model, a System is an immutable description; the
+// parameter values are passed to the algorithms separately so that a fit can
+// vary them without touching the description.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "alexcore/model.hpp"
+
+namespace alexcore {
+
+// Named parameters with their default values.
+struct Parameters {
+  std::vector<std::string> names;
+  VectorX values;
+  int index(const std::string& name) const;  // throws ModelError naming it
+  int add(const std::string& name, double value);  // returns the index (existing name: overwrites)
+};
+
+// A number in an element: a parameter (index >= 0) or a constant.
+struct ParamRef {
+  int index = -1;
+  double value = 0.0;
+  double operator()(const VectorX& p) const { return index >= 0 ? p[index] : value; }
+};
+
+// Input channels (e.g. actuator strokes) as a table, linearly interpolated,
+// held constant outside its time span.
+struct InputTable {
+  std::vector<std::string> names;
+  VectorX t;  // strictly increasing
+  MatrixX u;  // t.size() x names.size()
+  void check() const;
+  void eval(double time, VectorX& out) const;
+};
+
+// Holonomic loop-closure constraints are built from primitives; body -1 is
+// the world. Points and vectors are fixed in their body's frame.
+enum class PrimitiveType {
+  Coincident,     // 3 rows: p_a - p_b = 0
+  Distance,       // 1 row: (|p_a - p_b|^2 - L^2) / 2 = 0
+  Perpendicular,  // 1 row: (R_a a) . (R_b b) = 0, a and b directions
+};
+
+struct Primitive {
+  PrimitiveType type;
+  int body_a = -1, body_b = -1;
+  Vector3 a = Vector3::Zero(), b = Vector3::Zero();
+  double length = 0.0;
+  int rows() const { return type == PrimitiveType::Coincident ? 3 : 1; }
+};
+
+// A user-defined holonomic constraint g(q) = 0 with its velocity Jacobian
+// G = dg/dq * T(q) (nrows x nv). Slow path (may call Python).
+struct UserConstraint {
+  int rows = 0;
+  std::function<VectorX(const VectorX& q)> g;
+  std::function<MatrixX(const VectorX& q)> G;
+};
+
+struct Constraint {
+  std::string name;
+  std::vector<Primitive> parts;
+  std::shared_ptr<UserConstraint> user;  // set for a user-defined constraint
+  int rows() const;
+};
+
+// What a force element sees: state, inputs and the kinematics of (q, v).
+struct ForceContext {
+  double t;
+  const VectorX& q;
+  const VectorX& v;
+  const VectorX& u;        // input channels at t
+  const VectorX& p;        // parameter values
+  const Data& data;        // forward kinematics of (q, v) done
+};
+
+// A force element adds spatial forces on bodies (body frames, at the body
+// origin) and generalised joint forces.
+class ForceElement {
+ public:
+  virtual ~ForceElement() = default;
+  std::string name;
+  virtual void apply(const Model& model, const ForceContext& ctx, std::vector<Force>& fext,
+                     VectorX& tau) const = 0;
+  // Stored potential energy of conservative parts (springs), for energy checks.
+  virtual double potential(const Model&, const ForceContext&) const { return 0.0; }
+  // Copy of the element with its bodies and joints mapped to another model
+  // (the rigid switch keeps body indices, so the default copy serves).
+  virtual std::shared_ptr<ForceElement> clone() const = 0;
+};
+
+// Spring-damper on one joint degree of freedom: tau = -k (q - q_ref) - c v.
+class JointSpringDamper : public ForceElement {
+ public:
+  int body = 0, dof = 0;  // joint of `body`, its dof-th velocity coordinate
+  ParamRef stiffness, damping, q_ref;
+  void apply(const Model&, const ForceContext&, std::vector<Force>&, VectorX&) const override;
+  double potential(const Model&, const ForceContext&) const override;
+  std::shared_ptr<ForceElement> clone() const override { return std::make_shared<JointSpringDamper>(*this); }
+};
+
+// Point-to-point spring-damper between body-fixed points (body -1 = world):
+// tension T = k (L - L0) + c dL/dt, or a piecewise-linear curve T(L - L0);
+// tension_only: lines cannot push (T >= 0).
+class PointSpringDamper : public ForceElement {
+ public:
+  int body_a = -1, body_b = -1;
+  Vector3 a = Vector3::Zero(), b = Vector3::Zero();
+  ParamRef stiffness, damping, rest_length;
+  bool tension_only = false;
+  VectorX curve_x, curve_f;  // optional T(stretch) table replacing k (stretch)
+  void apply(const Model&, const ForceContext&, std::vector<Force>&, VectorX&) const override;
+  double potential(const Model&, const ForceContext&) const override;
+  std::shared_ptr<ForceElement> clone() const override { return std::make_shared<PointSpringDamper>(*this); }
+  double tension(double stretch, double rate, const VectorX& p) const;
+};
+
+// Control line: tension T = F0 + k * delta along the straight line from the
+// capsule point to the canopy trailing-edge point; delta is an input channel.
+class ControlLine : public ForceElement {
+ public:
+  int body_a = 0, body_b = 0;
+  Vector3 a = Vector3::Zero(), b = Vector3::Zero();
+  int input = 0;
+  ParamRef F0, k;
+  void apply(const Model&, const ForceContext&, std::vector<Force>&, VectorX&) const override;
+  std::shared_ptr<ForceElement> clone() const override { return std::make_shared<ControlLine>(*this); }
+};
+
+// Adds a world-frame force f at a body-fixed point (body frame coordinates)
+// to the body's spatial force.
+void add_point_force(const Data& data, int body, const Vector3& point, const Vector3& f_world,
+                     std::vector<Force>& fext);
+
+struct System {
+  Model model;
+  std::vector<Constraint> constraints;
+  std::vector<std::shared_ptr<const ForceElement>> forces;
+  Parameters parameters;
+  std::vector<std::string> input_names;
+
+  int n_constraint_rows() const;
+  int input_index(const std::string& name) const;  // throws ModelError naming it
+};
+
+// constraints.cpp: g(q) (nc), its velocity Jacobian G (nc x nv) and the
+// acceleration bias gamma = dG/dt v (nc), after forward_kinematics(q, v).
+void constraint_residual(const System& sys, const Data& data, const VectorX& q, VectorX& g);
+void constraint_jacobian(const System& sys, const Data& data, const VectorX& q, MatrixX& G);
+// gamma needs forward_kinematics(q, v, 0) (bias accelerations).
+void constraint_bias(const System& sys, const Data& data, const VectorX& q, const VectorX& v,
+                     VectorX& gamma);
+// Which constraint a row belongs to, for error messages.
+std::string constraint_row_name(const System& sys, int row);
+
+// Sum of all force elements at (t, q, v): fext per body and joint forces tau.
+void apply_forces(const System& sys, Data& data, double t, const VectorX& q, const VectorX& v,
+                  const VectorX& u, const VectorX& p, std::vector<Force>& fext, VectorX& tau);
+double potential_of_forces(const System& sys, Data& data, double t, const VectorX& q,
+                           const VectorX& v, const VectorX& u, const VectorX& p);
+
+// lock.cpp: the rigid switch. Every joint but the root is frozen at q_ref;
+// the loop constraints and joint force elements go (they act inside one body).
+System lock_relative_motion(const System& sys, const VectorX& q_ref);
+// The locked system's q from the full one's (the root's coordinates).
+VectorX locked_configuration(const System& full, const System& locked, const VectorX& q);
+
+}  // namespace alexcore
+
+namespace alexcore {
+// constraint_builders.cpp: the joint-like loop closures from primitives.
+// Hinge: the points coincide and axis_a (body a frame) stays parallel to
+// axis_b (body b frame): 3 + 2 rows.
+Constraint hinge_constraint(const std::string& name, int body_a, const Vector3& pa, const Vector3& axis_a,
+                            int body_b, const Vector3& pb, const Vector3& axis_b);
+// Weld: body a's frame keeps the pose X_ba relative to body b's frame
+// (body b = -1: the world): 3 + 3 rows.
+Constraint weld_constraint(const std::string& name, int body_a, int body_b, const SE3& X_ba);
+}  // namespace alexcore

@@ -1,0 +1,146 @@
+#include "alexcore/algorithms.hpp"
+#include "alexcore/system.hpp"
+
+namespace alexcore {
+
+namespace {
+Vector3 world_point(const Data& d, int body, const Vector3& p) {
+  return body < 0 ? p : d.oMi[body].act_point(p);
+}
+Vector3 world_dir(const Data& d, int body, const Vector3& a) {
+  return body < 0 ? a : Vector3(d.oMi[body].R * a);
+}
+Vector3 world_point_velocity(const Data& d, int body, const Vector3& p) {
+  return body < 0 ? Vector3::Zero() : point_velocity(d, body, p);
+}
+Vector3 world_point_bias_acc(const Data& d, int body, const Vector3& p) {
+  return body < 0 ? Vector3::Zero() : point_acceleration(d, body, p);
+}
+Vector3 world_omega(const Data& d, int body) {
+  return body < 0 ? Vector3::Zero() : Vector3(d.oMi[body].R * d.v[body].tail<3>());
+}
+Vector3 world_alpha(const Data& d, int body) {
+  return body < 0 ? Vector3::Zero() : Vector3(d.oMi[body].R * d.a[body].tail<3>());
+}
+
+// G_row += r . (linear velocity of world point p) + s . (angular velocity), both of `body`.
+void add_row(const Model& model, const Data& d, int body, const Vector3& p, const Vector3& r,
+             const Vector3& s, MatrixX& G, int row) {
+  const Vector3 s_total = s + p.cross(r);
+  for (int k = body; k >= 0; k = model.joints[k].parent) {
+    const Joint& j = model.joints[k];
+    for (int c = 0; c < j.nv; ++c) {
+      const Motion col = d.oMi[k].act_motion(d.S[k].col(c));
+      G(row, j.idx_v + c) += r.dot(col.head<3>()) + s_total.dot(col.tail<3>());
+    }
+  }
+}
+}  // namespace
+
+void constraint_residual(const System& sys, const Data& d, const VectorX& q, VectorX& g) {
+  g.resize(sys.n_constraint_rows());
+  int row = 0;
+  for (const Constraint& c : sys.constraints) {
+    if (c.user) {
+      g.segment(row, c.user->rows) = c.user->g(q);
+      row += c.user->rows;
+      continue;
+    }
+    for (const Primitive& pr : c.parts) {
+      switch (pr.type) {
+        case PrimitiveType::Coincident:
+          g.segment<3>(row) = world_point(d, pr.body_a, pr.a) - world_point(d, pr.body_b, pr.b);
+          break;
+        case PrimitiveType::Distance: {
+          const Vector3 dd = world_point(d, pr.body_a, pr.a) - world_point(d, pr.body_b, pr.b);
+          g[row] = 0.5 * (dd.squaredNorm() - pr.length * pr.length);
+          break;
+        }
+        case PrimitiveType::Perpendicular:
+          g[row] = world_dir(d, pr.body_a, pr.a).dot(world_dir(d, pr.body_b, pr.b));
+          break;
+      }
+      row += pr.rows();
+    }
+  }
+}
+
+void constraint_jacobian(const System& sys, const Data& d, const VectorX& q, MatrixX& G) {
+  const Model& model = sys.model;
+  G.setZero(sys.n_constraint_rows(), model.nv);
+  int row = 0;
+  const Vector3 zero = Vector3::Zero();
+  for (const Constraint& c : sys.constraints) {
+    if (c.user) {
+      G.middleRows(row, c.user->rows) = c.user->G(q);
+      row += c.user->rows;
+      continue;
+    }
+    for (const Primitive& pr : c.parts) {
+      const Vector3 pa = world_point(d, pr.body_a, pr.a), pb = world_point(d, pr.body_b, pr.b);
+      switch (pr.type) {
+        case PrimitiveType::Coincident:
+          for (int k = 0; k < 3; ++k) {
+            const Vector3 e = Vector3::Unit(k);
+            add_row(model, d, pr.body_a, pa, e, zero, G, row + k);
+            add_row(model, d, pr.body_b, pb, -e, zero, G, row + k);
+          }
+          break;
+        case PrimitiveType::Distance:
+          add_row(model, d, pr.body_a, pa, pa - pb, zero, G, row);
+          add_row(model, d, pr.body_b, pb, pb - pa, zero, G, row);
+          break;
+        case PrimitiveType::Perpendicular: {
+          const Vector3 n = world_dir(d, pr.body_a, pr.a).cross(world_dir(d, pr.body_b, pr.b));
+          add_row(model, d, pr.body_a, zero, zero, n, G, row);
+          add_row(model, d, pr.body_b, zero, zero, -n, G, row);
+          break;
+        }
+      }
+      row += pr.rows();
+    }
+  }
+}
+
+void constraint_bias(const System& sys, const Data& d, const VectorX& q, const VectorX& v,
+                     VectorX& gamma) {
+  gamma.resize(sys.n_constraint_rows());
+  int row = 0;
+  for (const Constraint& c : sys.constraints) {
+    if (c.user) {
+      // Slow path: d/dt (G v) at fixed v by a central difference along the motion.
+      const double h = 1e-6 / std::max(1.0, v.norm());
+      const VectorX qp = integrate(sys.model, q, h * v), qm = integrate(sys.model, q, -h * v);
+      gamma.segment(row, c.user->rows) = (c.user->G(qp) * v - c.user->G(qm) * v) / (2.0 * h);
+      row += c.user->rows;
+      continue;
+    }
+    for (const Primitive& pr : c.parts) {
+      switch (pr.type) {
+        case PrimitiveType::Coincident:
+          gamma.segment<3>(row) =
+              world_point_bias_acc(d, pr.body_a, pr.a) - world_point_bias_acc(d, pr.body_b, pr.b);
+          break;
+        case PrimitiveType::Distance: {
+          const Vector3 dd = world_point(d, pr.body_a, pr.a) - world_point(d, pr.body_b, pr.b);
+          const Vector3 dv = world_point_velocity(d, pr.body_a, pr.a) - world_point_velocity(d, pr.body_b, pr.b);
+          const Vector3 da = world_point_bias_acc(d, pr.body_a, pr.a) - world_point_bias_acc(d, pr.body_b, pr.b);
+          gamma[row] = dv.squaredNorm() + dd.dot(da);
+          break;
+        }
+        case PrimitiveType::Perpendicular: {
+          const Vector3 u = world_dir(d, pr.body_a, pr.a), w = world_dir(d, pr.body_b, pr.b);
+          const Vector3 wa = world_omega(d, pr.body_a), wb = world_omega(d, pr.body_b);
+          const Vector3 ud = wa.cross(u), wd = wb.cross(w);
+          const Vector3 udd = world_alpha(d, pr.body_a).cross(u) + wa.cross(ud);
+          const Vector3 wdd = world_alpha(d, pr.body_b).cross(w) + wb.cross(wd);
+          gamma[row] = udd.dot(w) + 2.0 * ud.dot(wd) + u.dot(wdd);
+          break;
+        }
+      }
+      row += pr.rows();
+    }
+  }
+}
+
+}  // namespace alexcore

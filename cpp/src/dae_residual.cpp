@@ -1,0 +1,93 @@
+#include <cmath>
+
+#include "alexcore/algorithms.hpp"
+#include "alexcore/dae.hpp"
+
+namespace alexcore {
+
+DaeLayout::DaeLayout(const System& sys)
+    : nq(sys.model.nq), nv(sys.model.nv), nc(sys.n_constraint_rows()), nquat(0) {
+  for (const Joint& j : sys.model.joints) {
+    if (j.type == JointType::Spherical) quat_offsets.push_back(j.idx_q);
+    if (j.type == JointType::FreeFlyer) quat_offsets.push_back(j.idx_q + 3);
+  }
+  nquat = static_cast<int>(quat_offsets.size());
+}
+
+DaeWorkspace::DaeWorkspace(const System& s, const VectorX& params, const InputTable& in)
+    : sys(s), p(params), inputs(in), layout(s), data(s.model), fext(s.model.nbodies(), Force::Zero()) {
+  const int nq = layout.nq, nv = layout.nv;
+  tau_f.setZero(nv);
+  q.setZero(nq);
+  v.setZero(nv);
+  qd.setZero(nq);
+  vd.setZero(nv);
+  w.setZero(nv);
+  G.setZero(layout.nc, nv);
+}
+
+bool dae_residual(DaeWorkspace& ws, double t, const double* y, const double* yp, double* r) {
+  const DaeLayout& L = ws.layout;
+  const Model& model = ws.sys.model;
+  ++ws.evals;
+  ws.q = Eigen::Map<const VectorX>(y, L.nq);
+  ws.v = Eigen::Map<const VectorX>(y + L.iv(), L.nv);
+  ws.vd = Eigen::Map<const VectorX>(yp + L.iv(), L.nv);
+  const Eigen::Map<const VectorX> lambda(y + L.ilambda(), L.nc);
+  const Eigen::Map<const VectorX> mu_g(y + L.imu(), L.nc);
+  Eigen::Map<VectorX> res(r, L.size());
+
+  ws.inputs.eval(t, ws.u);
+  forward_kinematics(model, ws.data, ws.q, ws.v);
+  apply_forces(ws.sys, ws.data, t, ws.q, ws.v, ws.u, ws.p, ws.fext, ws.tau_f);
+  const VectorX& tau = rnea(model, ws.data, ws.q, ws.v, ws.vd, &ws.fext);
+  constraint_residual(ws.sys, ws.data, ws.q, ws.g);
+  constraint_jacobian(ws.sys, ws.data, ws.q, ws.G);
+
+  // Kinematics with the GGL projection term.
+  ws.w = ws.v;
+  if (L.nc > 0) ws.w.noalias() -= ws.G.transpose() * mu_g;
+  tangent_apply(model, ws.q, ws.w, ws.qd);
+  res.head(L.nq) = Eigen::Map<const VectorX>(yp, L.nq) - ws.qd;
+  for (int k = 0; k < L.nquat; ++k) {
+    const int o = L.quat_offsets[k];
+    res.segment<4>(o) -= ws.q.segment<4>(o) * y[L.imu() + L.nc + k];
+  }
+  res.segment(L.iv(), L.nv) = tau - ws.tau_f;
+  if (L.nc > 0) {
+    res.segment(L.iv(), L.nv).noalias() -= ws.G.transpose() * lambda;
+    res.segment(L.ilambda(), L.nc).noalias() = ws.G * ws.v;
+    res.segment(L.imu(), L.nc) = ws.g;
+  }
+  for (int k = 0; k < L.nquat; ++k)
+    res[L.imu() + L.nc + k] = 0.5 * (ws.q.segment<4>(L.quat_offsets[k]).squaredNorm() - 1.0);
+  return res.allFinite();
+}
+
+void constraint_drift(const System& sys, const VectorX& g, double& metres, double& radians) {
+  metres = radians = 0.0;
+  int row = 0;
+  for (const Constraint& c : sys.constraints) {
+    if (c.user) {  // a user's rows: taken as lengths
+      metres = std::max(metres, g.segment(row, c.user->rows).cwiseAbs().maxCoeff());
+      row += c.user->rows;
+      continue;
+    }
+    for (const Primitive& pr : c.parts) {
+      switch (pr.type) {
+        case PrimitiveType::Coincident:
+          metres = std::max(metres, g.segment<3>(row).cwiseAbs().maxCoeff());
+          break;
+        case PrimitiveType::Distance:  // g = (d^2 - L^2)/2 ~ L (d - L)
+          metres = std::max(metres, std::abs(std::sqrt(std::max(0.0, 2.0 * g[row] + pr.length * pr.length)) - pr.length));
+          break;
+        case PrimitiveType::Perpendicular:
+          radians = std::max(radians, std::abs(g[row]));
+          break;
+      }
+      row += pr.rows();
+    }
+  }
+}
+
+}  // namespace alexcore

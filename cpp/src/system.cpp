@@ -1,0 +1,86 @@
+#include <sstream>
+
+#include "alexcore/algorithms.hpp"
+#include "alexcore/system.hpp"
+
+namespace alexcore {
+
+int Parameters::index(const std::string& name) const {
+  for (size_t i = 0; i < names.size(); ++i)
+    if (names[i] == name) return static_cast<int>(i);
+  throw ModelError("unknown parameter '" + name + "'");
+}
+
+int Parameters::add(const std::string& name, double value) {
+  for (size_t i = 0; i < names.size(); ++i)
+    if (names[i] == name) {
+      values[i] = value;
+      return static_cast<int>(i);
+    }
+  names.push_back(name);
+  values.conservativeResize(values.size() + 1);
+  values[values.size() - 1] = value;
+  return static_cast<int>(names.size()) - 1;
+}
+
+void InputTable::check() const {
+  if (u.cols() != static_cast<int>(names.size()) || u.rows() != t.size())
+    throw ModelError("input table: u must be (len(t) x n_inputs)");
+  if (t.size() == 0) throw ModelError("input table: no samples");
+  for (int i = 0; i < t.size(); ++i) {
+    if (!std::isfinite(t[i]) || (i > 0 && t[i] <= t[i - 1])) {
+      std::ostringstream m;
+      m << "input table: time must be finite and strictly increasing (sample " << i << ", t = " << t[i] << ")";
+      throw ModelError(m.str());
+    }
+    for (int c = 0; c < u.cols(); ++c)
+      if (!std::isfinite(u(i, c))) {
+        std::ostringstream m;
+        m << "input table: channel '" << names[c] << "' is not finite at t = " << t[i];
+        throw ModelError(m.str());
+      }
+  }
+}
+
+void InputTable::eval(double time, VectorX& out) const {
+  const int n = static_cast<int>(t.size());
+  out.resize(u.cols());
+  if (time <= t[0]) { out = u.row(0).transpose(); return; }
+  if (time >= t[n - 1]) { out = u.row(n - 1).transpose(); return; }
+  // Uniform tables are the rule (records): guess the interval, then correct.
+  int i = static_cast<int>((time - t[0]) / (t[n - 1] - t[0]) * (n - 1));
+  i = std::clamp(i, 0, n - 2);
+  while (i > 0 && t[i] > time) --i;
+  while (i < n - 2 && t[i + 1] < time) ++i;
+  const double s = (time - t[i]) / (t[i + 1] - t[i]);
+  out = ((1.0 - s) * u.row(i) + s * u.row(i + 1)).transpose();
+}
+
+int Constraint::rows() const {
+  if (user) return user->rows;
+  int r = 0;
+  for (const Primitive& p : parts) r += p.rows();
+  return r;
+}
+
+int System::n_constraint_rows() const {
+  int r = 0;
+  for (const Constraint& c : constraints) r += c.rows();
+  return r;
+}
+
+int System::input_index(const std::string& name) const {
+  for (size_t i = 0; i < input_names.size(); ++i)
+    if (input_names[i] == name) return static_cast<int>(i);
+  throw ModelError("unknown input channel '" + name + "'");
+}
+
+std::string constraint_row_name(const System& sys, int row) {
+  for (const Constraint& c : sys.constraints) {
+    if (row < c.rows()) return c.name;
+    row -= c.rows();
+  }
+  return "?";
+}
+
+}  // namespace alexcore

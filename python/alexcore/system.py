@@ -1,0 +1,199 @@
+"""Constrained systems from model files: loop closures, force elements,
+parameters and inputs on top of the tree (see docs/model-format.md), and the
+DAE simulation of them (C++: SUNDIALS IDAS, GGL index-2 form)."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _core
+from .model import DATA_DIR, ModelDescription, ModelFileError, _Resolver, load_model
+
+
+@dataclass
+class SimulationResult:
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    vdot: np.ndarray
+    constraint_forces: np.ndarray
+    stats: dict
+
+
+@dataclass
+class SystemDescription:
+    """A model file resolved: the tree, the C++ System and its defaults."""
+    tree: ModelDescription
+    system: _core.System
+    elements: list[dict] = field(default_factory=list)   # resolved constraints and forces, in order
+
+    def add(self, element: dict, where: str = "") -> None:
+        """Adds a resolved constraint or force element (dict as load_system makes them)."""
+        try:
+            _add_to_core(self.system, element)
+        except ValueError as e:
+            raise ModelFileError(f"{self.tree.source}: {where or element.get('name')}: {e}") from None
+        self.elements.append(element)
+
+    def hold(self, body: str, name: str = "hold") -> None:
+        """Welds a body to the world at its design pose (the suspended configuration)."""
+        R, o = self.tree.design_frames[body]
+        self.add(dict(type="weld", name=name, body_a=self.body(body), body_b=-1, R_ba=R, t_ba=o))
+
+    @property
+    def model(self) -> _core.Model:
+        return self.system.model
+
+    @property
+    def parameters(self) -> dict[str, float]:
+        return dict(zip(self.system.parameter_names, self.system.parameter_values))
+
+    def parameter_vector(self, overrides: dict | None = None) -> np.ndarray:
+        p = np.array(self.system.parameter_values, dtype=float)
+        for name, value in (overrides or {}).items():
+            p[self.system.parameter_index(name)] = value
+        return p
+
+    def body(self, name: str) -> int:
+        return -1 if name == "world" else self.model.body_index(name)
+
+    def simulate(self, t_out, inputs: _core.InputTable | None = None, q0=None, v0=None,
+                 params: dict | np.ndarray | None = None, system=None, **options) -> SimulationResult:
+        """Integrate from (q0, v0) (default: design configuration at rest) and
+        sample at t_out. options: rtol, atol_q, atol_v, max_step, max_steps, max_wall_s."""
+        system = system or self.system
+        model = system.model
+        t_out = np.asarray(t_out, dtype=float)
+        if inputs is None:
+            names = list(system.input_names)
+            inputs = _core.InputTable(names, np.array([t_out[0], t_out[-1] + 1.0]), np.zeros((2, len(names))))
+        p = params if isinstance(params, np.ndarray) else self.parameter_vector(params)
+        q0 = _core.neutral(model) if q0 is None else np.asarray(q0, float)
+        v0 = np.zeros(model.nv) if v0 is None else np.asarray(v0, float)
+        opt = _core.SimulationOptions()
+        for k, val in options.items():
+            if not hasattr(opt, k):
+                raise ValueError(f"unknown simulation option '{k}'")
+            setattr(opt, k, val)
+        r = _core.simulate_dae(system, p, inputs, q0, v0, t_out, opt)
+        return SimulationResult(r["t"], r["q"], r["v"], r["vdot"], r["lambda"], r["stats"])
+
+    def rigid(self, q_ref=None) -> _core.System:
+        """The rigid switch: relative motion locked at q_ref (default: design)."""
+        q_ref = _core.neutral(self.model) if q_ref is None else q_ref
+        return _core.lock_relative_motion(self.system, q_ref)
+
+
+def _value(raw_value, params: set, where: str, source: str):
+    if isinstance(raw_value, str):
+        if raw_value not in params:
+            raise ModelFileError(f"{source}: {where} names unknown parameter '{raw_value}'")
+        return raw_value
+    try:
+        return float(raw_value)
+    except (TypeError, ValueError):
+        raise ModelFileError(f"{source}: {where} must be a number or a parameter name, got {raw_value!r}") from None
+
+
+def _add_to_core(sys: _core.System, e: dict):
+    """Adds one resolved constraint or force element to the C++ System."""
+    kind = e["type"]
+    if kind == "coincident":
+        sys.add_coincident(e["name"], e["body_a"], e["point_a"], e["body_b"], e["point_b"])
+    elif kind == "distance":
+        sys.add_distance(e["name"], e["body_a"], e["point_a"], e["body_b"], e["point_b"], e["length"])
+    elif kind == "hinge":
+        sys.add_hinge(e["name"], e["body_a"], e["point_a"], e["axis_a"], e["body_b"], e["point_b"], e["axis_b"])
+    elif kind == "weld":
+        sys.add_weld(e["name"], e["body_a"], e["body_b"], e["R_ba"], e["t_ba"])
+    elif kind == "joint_spring_damper":
+        sys.add_joint_spring_damper(e["name"], e["body"], e["dof"], e["stiffness"], e["damping"], e["q_ref"])
+    elif kind == "point_spring_damper":
+        sys.add_point_spring_damper(e["name"], e["body_a"], e["point_a"], e["body_b"], e["point_b"], e["stiffness"],
+                                    e["damping"], e["rest_length"], e["tension_only"], e["curve_x"], e["curve_f"])
+    elif kind == "control_line":
+        sys.add_control_line(e["name"], e["body_a"], e["point_a"], e["body_b"], e["point_b"], e["input"], e["F0"], e["k"])
+    else:
+        raise ModelFileError(f"unknown element type {kind!r}")
+
+
+def load_system(path_or_dict=None, source: str | None = None) -> SystemDescription:
+    """Read a model file with its constraints and forces (default: ALEX)."""
+    tree = load_model(DATA_DIR / "alex.toml" if path_or_dict is None else path_or_dict, source)
+    raw, src = tree.raw, tree.source
+    sys = _core.System(tree.model)
+    for name, value in raw.get("parameters", {}).items():
+        sys.add_parameter(name, float(value))
+    params = set(sys.parameter_names)
+    for name in raw.get("inputs", {}).get("names", []):
+        sys.add_input(name)
+    desc = SystemDescription(tree, sys)
+    resolver = _Resolver(raw.get("frames", {}), src)
+
+    def site(name, where):
+        if name not in tree.sites:
+            raise ModelFileError(f"{src}: {where} names unknown site '{name}'")
+        s = tree.sites[name]
+        return desc.body(s.body), s.p
+
+    def design_point(body_index, p):
+        if body_index < 0:
+            return p
+        R, o = tree.design_frames[tree.model.body_names[body_index]]
+        return o + R @ p
+
+    def two_sites(entry, where):
+        (ba, pa), (bb, pb) = site(entry.get("site_a"), f"{where}.site_a"), site(entry.get("site_b"), f"{where}.site_b")
+        return dict(body_a=ba, point_a=pa, body_b=bb, point_b=pb,
+                    design_length=float(np.linalg.norm(design_point(ba, pa) - design_point(bb, pb))))
+
+    for k, c in enumerate(raw.get("constraint", [])):
+        where = f"constraint[{k}] '{c.get('name', '?')}'"
+        if not c.get("enabled", True):
+            continue
+        e = dict(type=c.get("type"), name=c.get("name", f"constraint{k}"), **two_sites(c, where))
+        if e["type"] == "distance":
+            e["length"] = float(c.get("length", e["design_length"]))
+        elif e["type"] == "hinge":
+            d = resolver.direction(c.get("axis"), f"{where}.axis")
+            to_body = lambda b: d if b < 0 else tree.design_frames[tree.model.body_names[b]][0].T @ d
+            e["axis_a"], e["axis_b"] = to_body(e["body_a"]), to_body(e["body_b"])
+        elif e["type"] != "coincident":
+            raise ModelFileError(f"{src}: {where}: unknown constraint type {e['type']!r} (coincident, distance, hinge)")
+        desc.add(e, where)
+
+    for k, f in enumerate(raw.get("force", [])):
+        where = f"force[{k}]" + (f" '{f['name']}'" if "name" in f else "")
+        if not f.get("enabled", True):
+            continue
+        kind = f.get("type")
+        val = lambda key, default=0.0: _value(f.get(key, default), params, f"{where}.{key}", src)
+        if kind == "joint_spring_damper":
+            for jname in f.get("joints", [f.get("joint")]):
+                if jname not in tree.model.body_names:
+                    raise ModelFileError(f"{src}: {where} names unknown joint '{jname}'")
+                b = tree.model.body_index(jname)
+                dofs = f.get("dof", list(range(tree.model.body(b)["nv"])))
+                for dof in (dofs if isinstance(dofs, list) else [dofs]):
+                    desc.add(dict(type=kind, name=f.get("name", f"{jname}_spring_damper_{dof}"), body=b, dof=int(dof),
+                                  stiffness=val("stiffness"), damping=val("damping"), q_ref=val("q_ref")), where)
+        elif kind == "point_spring_damper":
+            e = dict(type=kind, name=f.get("name", where), **two_sites(f, where))
+            curve = f.get("curve", {})
+            e.update(stiffness=val("stiffness"), damping=val("damping"),
+                     rest_length=_value(f.get("rest_length", e["design_length"]), params, f"{where}.rest_length", src),
+                     tension_only=bool(f.get("tension_only", False)),
+                     curve_x=np.asarray(curve.get("x", []), float), curve_f=np.asarray(curve.get("f", []), float))
+            desc.add(e, where)
+        elif kind == "control_line":
+            desc.add(dict(type=kind, name=f.get("name", where), **two_sites(f, where), input=f.get("input", ""),
+                          F0=val("F0"), k=val("k")), where)
+        else:
+            raise ModelFileError(f"{src}: {where}: unknown force type {kind!r}")
+    return desc
+
+
+def alex_system() -> SystemDescription:
+    """The built-in ALEX mechanism: tree, loop closures, force elements."""
+    return load_system()
