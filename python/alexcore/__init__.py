@@ -17,3 +17,11 @@ Model.create_data = lambda self: Data(self)
 Model.to_mjcf = lambda self, path=None, **kw: to_mjcf(self, path, **kw)
 
 __all__ = [n for n in dir() if not n.startswith("_")]
+
+# Flight records and their figures.
+from .records import (Maneuver, Record, RecordError, load_mapping, read_csv_mapped, read_record, record_files,
+                      require_channels, validate_record, write_record)
+from .plots import plot_inputs, plot_record_figure, plot_relative_motion, plot_sensors
+__all__ += ["Maneuver", "Record", "RecordError", "load_mapping", "read_csv_mapped", "read_record", "record_files",
+            "require_channels", "validate_record", "write_record",
+            "plot_inputs", "plot_record_figure", "plot_relative_motion", "plot_sensors"]

@@ -1,0 +1,56 @@
+"""alexcore convert: between record formats (CSV+JSON pair, Parquet), and from plain CSV files."""
+import json
+from pathlib import Path
+
+
+def add_parser(sub):
+    p = sub.add_parser("convert", help="convert a flight record, or import a plain CSV with a column mapping",
+                       description="Read SRC (a record, or with --mapping/--column a plain CSV) and write it "
+                                   "as --out: a stem or NAME.csv (NAME.csv + NAME.json) or NAME.parquet.")
+    p.add_argument("src", help="record (stem, NAME.csv, NAME.json, NAME.parquet) or plain CSV file")
+    p.add_argument("--out", required=True, help="stem, NAME.csv or NAME.parquet to write")
+    p.add_argument("--mapping", help="mapping file (TOML or JSON) for a plain CSV; see docs/records.md")
+    p.add_argument("--column", action="append", default=[], metavar="CHANNEL=COLUMN[:UNIT]",
+                   help="map a plain CSV's column, e.g. psi=Heading:deg (repeatable; overrides --mapping)")
+    p.add_argument("--rate", type=float, help="row rate in Hz (default: from the mapping, or inferred)")
+    p.add_argument("--meta", help="JSON file merged into the metadata (channel_rate_hz, noise_std, maneuvers ...)")
+    p.add_argument("--delimiter", help="field delimiter of a plain CSV (default ',')")
+    p.set_defaults(func=run)
+
+
+def _column_arg(text):
+    from ..records import UNITS, RecordError
+    name, eq, column = text.partition("=")
+    if not eq or not name or not column:
+        raise RecordError(f"--column {text!r}: expected CHANNEL=COLUMN[:UNIT]")
+    head, colon, unit = column.rpartition(":")
+    if colon and unit in UNITS:
+        return name, {"column": head, "unit": unit}
+    return name, column
+
+
+def _mapped(args):
+    from ..records import RecordError, load_mapping, read_csv_mapped
+    spec = load_mapping(args.mapping) if args.mapping else {"columns": {}}
+    columns = dict(spec["columns"])
+    columns.update(_column_arg(c) for c in args.column)
+    meta = dict(spec.get("meta", {}))
+    if args.meta:
+        try:
+            meta.update(json.loads(Path(args.meta).read_text()))
+        except (OSError, ValueError) as e:
+            raise RecordError(f"{args.meta}: cannot read the metadata: {e}") from None
+    return read_csv_mapped(args.src, columns, rate_hz=args.rate or spec.get("rate_hz"), meta=meta,
+                           delimiter=args.delimiter or spec.get("delimiter", ","),
+                           keep_unmapped=spec.get("keep_unmapped", True))
+
+
+def run(args):
+    from ..records import RecordError, read_record, record_files, write_record
+    rec = _mapped(args) if (args.mapping or args.column) else read_record(args.src)
+    inputs = {p.resolve() for p in (record_files(rec.source) if rec.source else [Path(args.src)])}
+    clash = [str(p) for p in record_files(args.out) if p.resolve() in inputs]
+    if clash:
+        raise RecordError(f"convert: output {', '.join(clash)} would overwrite the input")
+    for path in write_record(rec, args.out):
+        print(path)

@@ -1,0 +1,20 @@
+"""alexcore plot: figures of flight records (Fig. 7 relative motion, inputs, sensors)."""
+
+
+def add_parser(sub):
+    from ..plots import FIGURES
+    p = sub.add_parser("plot", help="plot flight records (several overlay, e.g. measured and simulated)")
+    p.add_argument("records", nargs="+", metavar="NAME",
+                   help="record: stem dir/NAME, NAME.csv, NAME.json or NAME.parquet")
+    p.add_argument("--fig", choices=sorted(FIGURES), default="relative-motion",
+                   help="figure to draw (default: relative-motion, the paper's Fig. 7)")
+    p.add_argument("--out", help="PNG file to write (default: FIRSTNAME_FIG.png in the current directory)")
+    p.set_defaults(func=run)
+
+
+def run(args):
+    from ..plots import plot_record_figure
+    from ..records import read_record
+    records = [read_record(r) for r in args.records]
+    out = args.out or f"{records[0].name}_{args.fig}.png"
+    print(plot_record_figure(records, args.fig, out))
