@@ -171,6 +171,19 @@ def test_convert_refuses_to_overwrite_its_input(nominal, tmp_path):
     assert digest([tmp_path / "a.csv", tmp_path / "a.json"]) == before
 
 
+def test_convert_merges_metadata(nominal, tmp_path, capsys):
+    card = tmp_path / "card.json"
+    card.write_text(json.dumps({"maneuvers": [{"name": "all", "t_start": 0.0, "t_end": 120.0}], "pilot": "R2"}))
+    assert cli(["convert", str(nominal.source), "--meta", str(card), "--out", str(tmp_path / "m")]) == 0
+    rec = ac.read_record(tmp_path / "m")
+    assert rec.maneuvers == [ac.Maneuver("all", 0.0, 120.0)] and rec.meta["pilot"] == "R2"
+    assert rec.meta["camera"] == nominal.camera
+    card.write_text(json.dumps({"maneuvers": [{"name": "late", "t_start": 100.0, "t_end": 130.0}]}))
+    assert cli(["convert", str(nominal.source), "--meta", str(card), "--out", str(tmp_path / "n")]) == 2
+    assert f"with {card}: field 'maneuvers[0].t_end': 130.0 s lies outside" in capsys.readouterr().err
+    assert sorted(os.listdir(tmp_path)) == ["card.json", "m.csv", "m.json"]
+
+
 @pytest.mark.parametrize("failing", ["csv", "json"])
 def test_write_is_atomic(nominal, tmp_path, monkeypatch, failing):
     """A failure while writing either file, or while moving the second into place, leaves the

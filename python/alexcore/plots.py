@@ -1,7 +1,7 @@
 """Figures of flight records (matplotlib Agg, PNG, written atomically).
 
 The figures' panels are listed in data/plots.toml. Several records overlay (e.g. measured and
-simulated); the first one's maneuvers are shaded and labelled. Channels at a lower rate than the
+simulated); the maneuvers of the first record that has some are shaded and labelled. Channels at a lower rate than the
 rows are drawn through their samples only, with the line broken at dropouts.
 """
 from __future__ import annotations
@@ -53,7 +53,7 @@ def plot_record_figure(records, fig_key: str, path) -> Path:
         wanted = sorted({c for p in spec["panels"] for c in p["channels"]})
         raise RecordError(f"{records[0].where.data_file}: none of the channels of figure '{fig_key}' "
                           f"({', '.join(wanted)}) is in the record")
-    fig = Figure(figsize=(10, 1.0 + 2.0 * len(panels)), layout="constrained")
+    fig = Figure(figsize=(10, 1.6 + 2.0 * len(panels)), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
     for ax, panel in zip(axes, panels):
@@ -72,7 +72,9 @@ def plot_record_figure(records, fig_key: str, path) -> Path:
             ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=7, frameon=False)
     axes[-1].set_xlabel("t [s]")
     axes[-1].set_xlim(min(r.t[0] for r in records), max(r.t[-1] for r in records))
-    _shade_maneuvers(axes, records[0])
+    with_card = [r for r in records if r.maneuvers]
+    if with_card:
+        _shade_maneuvers(axes, with_card[0])
     fig.suptitle(f"{spec['title']} — {', '.join(r.name for r in records)}", fontsize=10)
     path = Path(path)
     with atomic_outputs(path) as (tmp,):

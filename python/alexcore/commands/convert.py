@@ -1,5 +1,6 @@
 """alexcore convert: between record formats (CSV+JSON pair, Parquet), and from plain CSV files."""
 import json
+from dataclasses import replace
 from pathlib import Path
 
 
@@ -13,7 +14,8 @@ def add_parser(sub):
     p.add_argument("--column", action="append", default=[], metavar="CHANNEL=COLUMN[:UNIT]",
                    help="map a plain CSV's column, e.g. psi=Heading:deg (repeatable; overrides --mapping)")
     p.add_argument("--rate", type=float, help="row rate in Hz (default: from the mapping, or inferred)")
-    p.add_argument("--meta", help="JSON file merged into the metadata (channel_rate_hz, noise_std, maneuvers ...)")
+    p.add_argument("--meta", help="JSON file merged into the metadata (channel_rate_hz, noise_std, maneuvers ...), "
+                                  "for a plain CSV or a record")
     p.add_argument("--delimiter", help="field delimiter of a plain CSV (default ',')")
     p.set_defaults(func=run)
 
@@ -29,25 +31,41 @@ def _column_arg(text):
     return name, column
 
 
+def _meta_arg(path):
+    from ..records import RecordError
+    if not path:
+        return {}
+    try:
+        meta = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as e:
+        raise RecordError(f"{path}: cannot read the metadata: {e}") from None
+    if not isinstance(meta, dict):
+        raise RecordError(f"{path}: the metadata must be a JSON object")
+    return meta
+
+
 def _mapped(args):
-    from ..records import RecordError, load_mapping, read_csv_mapped
+    from ..records import load_mapping, read_csv_mapped
     spec = load_mapping(args.mapping) if args.mapping else {"columns": {}}
     columns = dict(spec["columns"])
     columns.update(_column_arg(c) for c in args.column)
-    meta = dict(spec.get("meta", {}))
-    if args.meta:
-        try:
-            meta.update(json.loads(Path(args.meta).read_text()))
-        except (OSError, ValueError) as e:
-            raise RecordError(f"{args.meta}: cannot read the metadata: {e}") from None
+    meta = {**spec.get("meta", {}), **_meta_arg(args.meta)}
     return read_csv_mapped(args.src, columns, rate_hz=args.rate or spec.get("rate_hz"), meta=meta,
                            delimiter=args.delimiter or spec.get("delimiter", ","),
                            keep_unmapped=spec.get("keep_unmapped", True))
 
 
 def run(args):
-    from ..records import RecordError, read_record, record_files, write_record
-    rec = _mapped(args) if (args.mapping or args.column) else read_record(args.src)
+    from ..records import Record, RecordError, read_record, record_files, write_record
+    if args.mapping or args.column:
+        rec = _mapped(args)
+    elif args.rate or args.delimiter:
+        raise RecordError("convert: --rate and --delimiter are for a plain CSV (with --mapping or --column)")
+    else:
+        rec = read_record(args.src)
+        if args.meta:
+            where = replace(rec.where, meta_file=f"{rec.where.meta_file} with {args.meta}")
+            rec = Record(rec.data, {**rec.meta, **_meta_arg(args.meta)}, rec.source, where)
     inputs = {p.resolve() for p in (record_files(rec.source) if rec.source else [Path(args.src)])}
     clash = [str(p) for p in record_files(args.out) if p.resolve() in inputs]
     if clash:
