@@ -64,7 +64,8 @@ def test_every_dev_record_reads_whole(shared):
         man = rec.maneuvers
         assert len(man) >= 5 and all(isinstance(m, ac.Maneuver) and m.t_start < m.t_end for m in man)
         assert man[0].t_start == 0.0 and man[-1].t_end == 120.0
-        assert [m.name for m in man] == [m["name"] for m in json.loads(stem.with_suffix(".json").read_text())["maneuvers"]]
+        card = json.loads(stem.with_suffix(".json").read_text())["maneuvers"]
+        assert [m.name for m in man] == [m["name"] for m in card]
 
 
 def test_stem_csv_json_name_the_same_record(shared, nominal):
@@ -278,20 +279,20 @@ def test_csv_mapping_converts_units(nominal, tmp_path):
     same_data(back.data, rec.data)
     # Columns on the command line instead of a file.
     args = sum((["--column", f"{k}={v['column']}:{v['unit']}"] for k, v in MAPPING.items()), [])
-    assert cli(["convert", str(tmp_path / "log.csv"), "--delimiter", ";", *args, "--out", str(tmp_path / "r2.parquet")]) == 0
-    same_data(ac.read_record(tmp_path / "r2.parquet").data.drop(columns=["psi_rel"]),
-              rec.data.drop(columns=["psi_rel"]))
+    out = tmp_path / "r2.parquet"
+    assert cli(["convert", str(tmp_path / "log.csv"), "--delimiter", ";", *args, "--out", str(out)]) == 0
+    same_data(ac.read_record(out).data, rec.data)
 
 
 @pytest.mark.parametrize("mapping, message", [
     ({"t": {"column": "time_ms", "unit": "fortnight"}}, "field 'columns.t.unit': unknown unit 'fortnight'"),
     ({"t": {"column": "time_ms", "unit": "ms"}, "psi": {"column": "Heading", "unit": "m"}},
-     "'m' is a unit of length, but 'psi' is a angle"),
+     "'m' is a unit of length, but 'psi' needs a unit of angle"),
     ({"t": {"column": "time_ms", "unit": "ms"}, "delta_l": "nope"}, "no column 'nope' \\(mapped to 'delta_l'"),
     ({"delta_l": "left_in"}, "must be a table that maps at least 't'"),
     ({"t": {"column": "time_ms", "unit": "ms"}, "delta_l": "left_in"}, "missing required column\\(s\\) 'delta_r'"),
-    ({**MAPPING, "psi": {"column": "roll_rate_dps", "unit": "deg"}}, "log.csv: line 2, column 'roll_rate_dps' "
-                                                                     "\\(as 'psi'\\): value .* outside the physical bounds"),
+    ({**MAPPING, "psi": {"column": "roll_rate_dps", "unit": "deg"}},
+     "log.csv: line 2, column 'roll_rate_dps' \\(as 'psi'\\): value .* outside the physical bounds"),
 ])
 def test_csv_mapping_errors(nominal, tmp_path, mapping, message):
     plain_export(nominal, tmp_path / "log.csv", n=5)
@@ -460,7 +461,8 @@ def test_plot_command_writes_png(shared, tmp_path, fig):
 
 def test_relative_motion_overlays_records(shared, tmp_path):
     recs = [ac.read_record(shared / DEV / n) for n in ("dev_nominal_train", "dev_actuator_lag_train")]
-    one, two = ac.plot_relative_motion(recs[0], tmp_path / "one.png"), ac.plot_relative_motion(recs, tmp_path / "two.png")
+    one = ac.plot_relative_motion(recs[0], tmp_path / "one.png")
+    two = ac.plot_relative_motion(recs, tmp_path / "two.png")
     assert png_image(one).shape == png_image(two).shape
     assert one.read_bytes() != two.read_bytes()
 

@@ -224,7 +224,8 @@ def _validate_header(meta: dict, w: Where) -> float:
         raise RecordError(f"{w.field('format')}: missing (expected '{FORMAT}')")
     if fmt != FORMAT:
         family = FORMAT.split("/")[0] + "/"
-        what = "unknown format version" if isinstance(fmt, str) and fmt.startswith(family) else "not a flight record format"
+        known_family = isinstance(fmt, str) and fmt.startswith(family)
+        what = "unknown format version" if known_family else "not a flight record format"
         raise RecordError(f"{w.field('format')}: {what} {fmt!r} (this reader knows '{FORMAT}')")
     rate = meta.get("rate_hz")
     if not _number(rate) or rate <= 0:
@@ -235,7 +236,8 @@ def _validate_header(meta: dict, w: Where) -> float:
 def _validate_columns(data: pd.DataFrame, w: Where) -> None:
     missing = [c for c in REQUIRED if c not in data.columns]
     if missing:
-        raise RecordError(f"{w.data_file}: {'line 1' if w.lines is not None else 'columns'}: missing required column(s) {', '.join(map(repr, missing))} "
+        header = "line 1" if w.lines is not None else "columns"
+        raise RecordError(f"{w.data_file}: {header}: missing required column(s) {', '.join(map(repr, missing))} "
                           f"(have: {', '.join(map(str, data.columns))})")
     if len(data) == 0:
         raise RecordError(f"{w.data_file}: no samples")
@@ -563,7 +565,7 @@ def parse_mapping(mapping: dict, label: str = "<mapping>") -> dict[str, tuple[st
             want = CHANNELS.get(name, {}).get("dimension")
             if want and UNITS[unit]["dimension"] != want:
                 raise RecordError(f"{label}: field 'columns.{name}.unit': {unit!r} is a unit of "
-                                  f"{UNITS[unit]['dimension']}, but '{name}' is a {want}")
+                                  f"{UNITS[unit]['dimension']}, but '{name}' needs a unit of {want}")
             factor = float(UNITS[unit]["factor"])
         out[name] = (spec["column"], factor)
     return out
