@@ -17,3 +17,10 @@ Model.create_data = lambda self: Data(self)
 Model.to_mjcf = lambda self, path=None, **kw: to_mjcf(self, path, **kw)
 
 __all__ = [n for n in dir() if not n.startswith("_")]
+
+# Camera model and video tracking (docs/video.md).
+from .camera import (Camera, CanopyFix, markers_from_record_meta, pixels_from_relative_pose, relative_motion,
+                     rotation_rpy)
+from .video import COASTED, LOST, TRACKED, ColorBlobDetector, track
+
+__all__ = [n for n in dir() if not n.startswith("_")]
