@@ -152,12 +152,13 @@ class Camera:
 
     def pair_yaws(self, uv: np.ndarray, markers_canopy: np.ndarray, fix: CanopyFix,
                   pairs=((0, 1), (2, 3))) -> np.ndarray:
-        """The relative yaw each marker pair implies on its own (rad), one per pair.
+        """psi_rel as each marker pair implies it on its own (rad), one per pair.
 
-        The pair's two rays are cut with the markers' plane of the PnP pose; the
-        yaw is the heading of the segment between the two points in capsule
-        axes minus its heading in canopy axes. The pairs agree when the camera
-        model is right; their difference is a consistency check.
+        The pair's two rays are cut with the markers' plane of the PnP pose;
+        the segment between the two points and the plane's normal fix a
+        rotation (TRIAD: the same two directions in canopy axes), whose yaw is
+        the pair's psi_rel. With the right camera model both pairs give the
+        PnP psi_rel; their difference is a consistency check of the model.
         """
         m = np.asarray(markers_canopy, dtype=float)
         n_c = np.linalg.svd(m - m.mean(axis=0))[2][2]              # plane normal, canopy axes
@@ -169,9 +170,17 @@ class Camera:
         points = self.c_mount + s[:, None] * rays                   # marker points, capsule axes
         yaws = []
         for a, b in pairs:
-            d, e = points[b] - points[a], m[b] - m[a]
-            yaws.append(np.arctan2(d[1], d[0]) - np.arctan2(e[1], e[0]))
-        return np.angle(np.exp(1j * np.array(yaws)))
+            R = _triad(n, points[b] - points[a]) @ _triad(n_c, m[b] - m[a]).T
+            yaws.append(np.arctan2(R[1, 0], R[0, 0]))
+        return np.array(yaws)
+
+
+def _triad(normal, direction):
+    """Orthonormal frame (columns) from a normal and a direction across it."""
+    a = normal / np.linalg.norm(normal)
+    b = np.cross(a, direction)
+    b /= np.linalg.norm(b)
+    return np.column_stack([a, b, np.cross(a, b)])
 
 
 def relative_motion(R_rel: np.ndarray, p_rel: np.ndarray):

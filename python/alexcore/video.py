@@ -155,7 +155,7 @@ def track(video_path, record_meta: dict, detector: Detector | None = None,
     detector = detector or ColorBlobDetector.from_config()
     cfg = VIDEO_CONFIG["tracker"]
     state = _Track(cfg["gate_px"], cfg["gate_growth_px"], cfg["max_coast_frames"])
-    max_residual = cfg["max_reprojection_px"]
+    trusted = _trust_test(cfg["max_reprojection_px"], cfg["max_abs_psi_rel_rad"])
 
     cap = cv2.VideoCapture(str(video_path))
     if not cap.isOpened():
@@ -172,7 +172,7 @@ def track(video_path, record_meta: dict, detector: Detector | None = None,
             if frame.shape[1] != camera.width or frame.shape[0] != camera.height:
                 raise ModelError(f"{video_path}: frame {i} is {frame.shape[1]}x{frame.shape[0]}, "
                                  f"the record's camera {camera.width}x{camera.height}")
-            rows.append(_frame_row(i, frame, detector, state, camera, markers, max_residual))
+            rows.append(_frame_row(i, frame, detector, state, camera, markers, trusted))
             i += 1
             if progress is not None and (i % 250 == 0 or i == total):
                 progress(i, total)
@@ -185,7 +185,15 @@ def track(video_path, record_meta: dict, detector: Detector | None = None,
     return postprocess(df) if postprocess is not None else df
 
 
-def _frame_row(i, frame, detector, state, camera, markers, max_residual):
+def _trust_test(max_residual, max_abs_psi):
+    """Whether a PnP fix is trusted: small residual, markers facing the camera, plausible twist."""
+    def trusted(fix):
+        return (fix is not None and fix.reprojection_px <= max_residual and fix.R_rel[2, 2] > 0
+                and abs(relative_motion(fix.R_rel, fix.p_rel)[2]) <= max_abs_psi)
+    return trusted
+
+
+def _frame_row(i, frame, detector, state, camera, markers, trusted):
     prediction, gate = state.prediction(i)
     uv = detector(frame, prediction)
     uv = np.full((4, 2), np.nan) if uv is None else np.array(uv, dtype=float)
@@ -194,7 +202,7 @@ def _frame_row(i, frame, detector, state, camera, markers, max_residual):
     if prediction is not None:
         uv[np.linalg.norm(uv - prediction, axis=1) > gate] = np.nan   # NaN rows compare False: stay NaN
     fix = camera.canopy_pose_from_pixels(uv, markers) if np.all(np.isfinite(uv)) else None
-    if fix is None or fix.reprojection_px > max_residual:
+    if not trusted(fix):
         quality = LOST if state.lost_after(i) else COASTED
         return [np.nan] * 11 + [quality, np.nan if fix is None else fix.reprojection_px, np.nan]
     state.update(i, uv)
