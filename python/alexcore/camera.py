@@ -99,11 +99,15 @@ class Camera:
     def undistort(self, xy_d: np.ndarray, iterations: int = 20) -> np.ndarray:
         """Inverse of ``distort``: Newton on the radius, r_d = r (1 + k1 r² + k2 r⁴)."""
         xy_d = np.asarray(xy_d, dtype=float)
-        rd = np.linalg.norm(xy_d, axis=-1, keepdims=True)
+        if self.k1 == 0.0 and self.k2 == 0.0:
+            return xy_d
+        rd = np.sqrt(np.sum(xy_d * xy_d, axis=-1, keepdims=True))
         r = rd.copy()
         for _ in range(iterations):
             f = r * (1.0 + self.k1 * r**2 + self.k2 * r**4) - rd
             r = r - f / (1.0 + 3.0 * self.k1 * r**2 + 5.0 * self.k2 * r**4)
+            if np.all(np.abs(f) < 1e-15):
+                break
         scale = np.divide(r, rd, out=np.ones_like(rd), where=rd > 0)
         return xy_d * scale
 
@@ -123,7 +127,7 @@ class Camera:
     def canopy_pose_from_pixels(self, uv: np.ndarray, markers_canopy: np.ndarray) -> CanopyFix | None:
         """Canopy pose from the four markers' pixels (4, 2) by PnP; None if it has no solution.
 
-        IPPE gives the two poses a planar target allows; both are refined by
+        IPPE gives the two poses a planar target allows; they are refined by
         Levenberg–Marquardt on the pixel residual (the maximum-likelihood pose
         under pixel noise) and the one with the smaller residual is kept.
         """
@@ -136,11 +140,18 @@ class Camera:
             n, rvecs, tvecs, _ = cv2.solvePnPGeneric(obj, uv, K, dist, flags=cv2.SOLVEPNP_IPPE)
         except cv2.error:
             return None
-        best = None
-        for rvec, tvec in zip(rvecs[:n], tvecs[:n]):
-            rvec, tvec = cv2.solvePnPRefineLM(obj, uv, K, dist, rvec, tvec)
+
+        def residual(rvec, tvec):
             proj = cv2.projectPoints(obj, rvec, tvec, K, dist)[0]
-            rms = float(np.sqrt(np.mean(np.sum((proj - uv) ** 2, axis=-1))))
+            return float(np.sqrt(np.mean(np.sum((proj - uv) ** 2, axis=-1))))
+        # Refine the better IPPE pose; the other one too if it starts below where the first ends.
+        candidates = sorted((residual(r, t), r, t) for r, t in zip(rvecs[:n], tvecs[:n]) if t[2, 0] > 0)
+        best = None
+        for rms0, rvec, tvec in candidates:
+            if best is not None and rms0 >= best[0]:
+                break
+            rvec, tvec = cv2.solvePnPRefineLM(obj, uv, K, dist, rvec, tvec)
+            rms = residual(rvec, tvec)
             if tvec[2, 0] > 0 and (best is None or rms < best[0]):
                 best = (rms, rvec, tvec)
         if best is None:
@@ -161,26 +172,27 @@ class Camera:
         PnP psi_rel; their difference is a consistency check of the model.
         """
         m = np.asarray(markers_canopy, dtype=float)
-        n_c = np.linalg.svd(m - m.mean(axis=0))[2][2]              # plane normal, canopy axes
+        n_c = _cross(m[1] - m[0], m[2] - m[0])
+        n_c = n_c / np.sqrt(n_c @ n_c)                              # plane normal, canopy axes
         n = fix.R_rel @ n_c                                         # ... in capsule axes
         offset = n_c @ m[0] + n @ fix.p_rel                         # plane: n · p = offset
         xy = self.normalised(uv)
         rays = np.concatenate([xy, np.ones(xy.shape[:-1] + (1,))], axis=-1) @ self.R_mount.T
         s = (offset - n @ self.c_mount) / (rays @ n)
-        points = self.c_mount + s[:, None] * rays                   # marker points, capsule axes
+        points = fix.R_rel.T @ (self.c_mount + s[:, None] * rays - fix.p_rel).T   # canopy axes, columns
         yaws = []
         for a, b in pairs:
-            R = _triad(n, points[b] - points[a]) @ _triad(n_c, m[b] - m[a]).T
+            # The pair's segment turns the canopy about the plane normal by delta.
+            d, e = points[:, b] - points[:, a], m[b] - m[a]
+            delta = np.arctan2(n_c @ _cross(e, d), e @ d)
+            R = fix.R_rel @ cv2.Rodrigues(n_c * delta)[0]
             yaws.append(np.arctan2(R[1, 0], R[0, 0]))
         return np.array(yaws)
 
 
-def _triad(normal, direction):
-    """Orthonormal frame (columns) from a normal and a direction across it."""
-    a = normal / np.linalg.norm(normal)
-    b = np.cross(a, direction)
-    b /= np.linalg.norm(b)
-    return np.column_stack([a, b, np.cross(a, b)])
+def _cross(a, b):
+    """a × b of two 3-vectors (np.cross costs ten times more on these)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def relative_motion(R_rel: np.ndarray, p_rel: np.ndarray):

@@ -95,8 +95,8 @@ class ColorBlobDetector:
         total = weight.sum()
         if total <= 0:
             return np.nan, np.nan
-        ys, xs = np.mgrid[0:bh, 0:bw]
-        return (x0 + bx + (weight * xs).sum() / total, y0 + by + (weight * ys).sum() / total)
+        return (x0 + bx + weight.sum(axis=0) @ np.arange(bw) / total,
+                y0 + by + weight.sum(axis=1) @ np.arange(bh) / total)
 
 
 class _Track:
