@@ -44,7 +44,7 @@ class CanopyFix(NamedTuple):
     reprojection_px: float     # RMS residual over the marker coordinates
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Camera:
     """Intrinsics, radial distortion and mount of the capsule camera (immutable)."""
     fx: float
