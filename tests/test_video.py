@@ -136,6 +136,42 @@ def test_record_meta_errors(record):
         ac.markers_from_record_meta({**meta, "markers_canopy_m": [[0, 0, 0]]})
 
 
+# --- the default detector on rendered frames --------------------------------
+
+def rendered_frame(rng, supersample=8, size=(200, 150)):
+    """Four marker discs (radius 4.5 px) at known sub-pixel centres on the canopy's red,
+    anti-aliased by drawing 8 times larger and averaging down."""
+    det = ac.ColorBlobDetector.from_config()
+    w, h = size
+    big = np.empty((h * supersample, w * supersample, 3), np.uint8)
+    big[:] = (36, 67, 197)
+    centres = np.array([[50, 100], [150, 100], [50, 50], [150, 50]]) + rng.uniform(-5, 5, (4, 2))
+    for k, c in enumerate(centres):
+        cb = ((c + 0.5) * supersample - 0.5) * 16          # pixel centres at integers; 4 fractional bits
+        cv2.circle(big, tuple(int(round(x)) for x in cb), int(4.5 * supersample * 16),
+                   tuple(int(x) for x in det.colors[k]), -1, lineType=cv2.LINE_AA, shift=4)
+    return cv2.resize(big, size, interpolation=cv2.INTER_AREA), centres
+
+
+def test_detector_sub_pixel_accuracy(rng):
+    det = ac.ColorBlobDetector.from_config()
+    errors = []
+    for _ in range(20):
+        frame, centres = rendered_frame(rng)
+        errors.append(det(frame, None) - centres)                                    # whole-frame search
+        errors.append(det(frame, centres + rng.uniform(-4, 4, (4, 2))) - centres)    # window search
+    errors = np.array(errors)
+    assert np.sqrt(np.mean(errors**2)) < 0.05 and np.abs(errors).max() < 0.1
+
+
+def test_detector_finds_nothing_in_a_washed_out_frame(rng):
+    """The record's dropouts are over-exposed frames: markers pastel, canopy near white."""
+    frame, centres = rendered_frame(rng)
+    washed = (0.3 * frame + 0.7 * np.array([235, 228, 240])).astype(np.uint8)
+    det = ac.ColorBlobDetector.from_config()
+    assert np.all(np.isnan(det(washed, None))) and np.all(np.isnan(det(washed, centres)))
+
+
 # --- tracking the dev video -------------------------------------------------
 
 def test_tracked_pixels_match_record(record, tracked):
