@@ -166,10 +166,11 @@ class Camera:
         """psi_rel as each marker pair implies it on its own (rad), one per pair.
 
         The pair's two rays are cut with the markers' plane of the PnP pose;
-        the segment between the two points and the plane's normal fix a
-        rotation (TRIAD: the same two directions in canopy axes), whose yaw is
-        the pair's psi_rel. With the right camera model both pairs give the
-        PnP psi_rel; their difference is a consistency check of the model.
+        the segment between the two points, in canopy axes, is turned against
+        the pair's layout by an angle delta about the plane's normal, and
+        R_rel Rot(normal, delta) is the pose this pair implies; its yaw is the
+        pair's psi_rel. With the right camera model both pairs give the PnP
+        psi_rel; their difference is a consistency check of the model.
         """
         m = np.asarray(markers_canopy, dtype=float)
         n_c = _cross(m[1] - m[0], m[2] - m[0])

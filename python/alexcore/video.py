@@ -8,7 +8,6 @@ The detector and a post-processing step are hooks (see docs/video.md).
 """
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Callable
 
 import cv2
@@ -128,7 +127,7 @@ class _Track:
         return not self.fixes or i - self.fixes[-1][0] > self.max_coast
 
 
-def frame_rate(record_meta: dict, capture_fps: float, video_path) -> float:
+def _frame_rate(record_meta: dict, capture_fps: float, video_path) -> float:
     """The video's frame rate: the record's video-channel rate, checked against the file's."""
     rate = float(record_meta.get("channel_rate_hz", {}).get("u1", capture_fps))
     if rate <= 0 or (capture_fps > 0 and abs(capture_fps - rate) > 1e-3 * rate):
@@ -162,7 +161,7 @@ def track(video_path, record_meta: dict, detector: Detector | None = None,
         raise OSError(f"{video_path}: cannot open the video")
     try:
         total = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
-        rate = frame_rate(record_meta, cap.get(cv2.CAP_PROP_FPS), video_path)
+        rate = _frame_rate(record_meta, cap.get(cv2.CAP_PROP_FPS), video_path)
         rows = []
         i = 0
         while True:
@@ -195,7 +194,7 @@ def _trust_test(max_residual, max_abs_psi):
 
 def _frame_row(i, frame, detector, state, camera, markers, trusted):
     prediction, gate = state.prediction(i)
-    uv = detector(frame, prediction)
+    uv = detector(frame, None if prediction is None else prediction.copy())   # the hook may write to it
     uv = np.full((4, 2), np.nan) if uv is None else np.array(uv, dtype=float)
     if uv.shape != (4, 2):
         raise ModelError(f"detector returned shape {uv.shape} for frame {i}; expected (4, 2)")
@@ -204,7 +203,8 @@ def _frame_row(i, frame, detector, state, camera, markers, trusted):
     fix = camera.canopy_pose_from_pixels(uv, markers) if np.all(np.isfinite(uv)) else None
     if not trusted(fix):
         quality = LOST if state.lost_after(i) else COASTED
-        return [np.nan] * 11 + [quality, np.nan if fix is None else fix.reprojection_px, np.nan]
+        unmeasured = [np.nan] * (len(UV_COLUMNS) + 3)                         # u1..v4, xm, ym, psi_rel
+        return [*unmeasured, quality, np.nan if fix is None else fix.reprojection_px, np.nan]
     state.update(i, uv)
     xm, ym, psi = relative_motion(fix.R_rel, fix.p_rel)
     front, rear = camera.pair_yaws(uv, markers, fix)
