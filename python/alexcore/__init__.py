@@ -4,13 +4,23 @@ The numbers are crunched in the C++ core (``alexcore._core``); this package
 does configuration, I/O, orchestration and plots. The multibody API mirrors
 Pinocchio's: ``data = model.create_data()``, ``rnea(model, data, q, v, a)``.
 """
-from ._core import (Data, Model, ModelBuilder, ModelError, SimulationError, aba, body_jacobian,
-                    crba, difference, forward_kinematics, integrate, kinetic_energy, momentum,
-                    neutral, nonlinear_effects, normalize, point_acceleration, point_jacobian,
-                    point_position, point_velocity, potential_energy, rnea, tangent_map)
-from ._core import InputTable, SimulationOptions, System, lock_relative_motion, simulate_dae
-from .system import SimulationResult, SystemDescription, alex_system, load_system
+from ._core import (Data, InputTable, Model, ModelBuilder, ModelError, SimulationError, SimulationOptions, System,
+                    aba, body_jacobian, crba, difference, forward_kinematics, integrate, kinetic_energy,
+                    lock_relative_motion, momentum, neutral, nonlinear_effects, normalize, point_acceleration,
+                    point_jacobian, point_position, point_velocity, potential_energy, rnea, simulate_dae,
+                    tangent_map)
 from .model import ModelDescription, ModelFileError, alex_model, alex_model_description, load_model, to_mjcf
+from .system import SimulationResult, SystemDescription, alex_system, load_system
+
+# Flight records and their figures (docs/records.md).
+from .records import (Maneuver, Record, RecordError, load_mapping, read_csv_mapped, read_record, record_files,
+                      require_channels, validate_record, write_record)
+from .plots import plot_inputs, plot_record_figure, plot_relative_motion, plot_sensors
+
+# Camera model and video tracking (docs/video.md).
+from .camera import (Camera, CanopyFix, markers_from_record_meta, pixels_from_relative_pose, relative_motion,
+                     rotation_rpy)
+from .video import COASTED, LOST, TRACKED, ColorBlobDetector, track
 
 __version__ = "0.1.0"
 
@@ -19,11 +29,3 @@ Model.create_data = lambda self: Data(self)
 Model.to_mjcf = lambda self, path=None, **kw: to_mjcf(self, path, **kw)
 
 __all__ = [n for n in dir() if not n.startswith("_")]
-
-# Flight records and their figures.
-from .records import (Maneuver, Record, RecordError, load_mapping, read_csv_mapped, read_record, record_files,
-                      require_channels, validate_record, write_record)
-from .plots import plot_inputs, plot_record_figure, plot_relative_motion, plot_sensors
-__all__ += ["Maneuver", "Record", "RecordError", "load_mapping", "read_csv_mapped", "read_record", "record_files",
-            "require_channels", "validate_record", "write_record",
-            "plot_inputs", "plot_record_figure", "plot_relative_motion", "plot_sensors"]
