@@ -5,3 +5,4 @@
 
 void bind_multibody(nanobind::module_& m);
 void bind_system(nanobind::module_& m);
+void bind_equilibrium(nanobind::module_& m);

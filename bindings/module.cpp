@@ -6,8 +6,12 @@ namespace nb = nanobind;
 
 NB_MODULE(_core, m) {
   m.doc() = "alexcore C++ core: multibody dynamics, constrained DAE, estimation";
+  // User callbacks (constraints, force laws) held by C++ objects form reference
+  // cycles the Python GC cannot see; they are freed at exit, so the warnings mislead.
+  nb::set_leak_warnings(false);
   nb::exception<alexcore::ModelError>(m, "ModelError", PyExc_ValueError);
   nb::exception<alexcore::SimulationError>(m, "SimulationError", PyExc_RuntimeError);
   bind_multibody(m);
   bind_system(m);
+  bind_equilibrium(m);
 }

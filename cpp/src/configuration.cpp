@@ -141,6 +141,7 @@ void check_configuration(const Model& model, const VectorX& q) {
     const int k = quat_offset(j);
     if (k >= 0 && std::abs(q.segment<4>(k).norm() - 1.0) > 1e-6) {
       std::ostringstream m;
+      m.precision(10);
       m << "joint '" << j.name << "': quaternion [x y z w] in q[" << k << ":" << k + 4
         << "] has norm " << q.segment<4>(k).norm() << ", a unit quaternion is required";
       throw ModelError(m.str());

@@ -4,6 +4,7 @@
 
 #include "alexcore/algorithms.hpp"
 #include "alexcore/dae.hpp"
+#include "alexcore/equilibrium.hpp"
 
 namespace alexcore {
 
@@ -38,18 +39,20 @@ ConsistentState consistent_state(const System& sys, const VectorX& params, const
   MatrixX G;
   if (nc > 0) {
     double m = 0, rad = 0;
+    forward_kinematics(model, data, s.q);
+    constraint_jacobian(sys, data, s.q, G);
+    int rank = 0;
+    const std::string dependent = redundant_rows(sys, G, rank);
+    if (rank < nc)
+      throw ModelError("redundant constraints: " + dependent + " depend on the other constraint rows (rank " +
+                       std::to_string(rank) + " of " + std::to_string(nc) +
+                       "); remove them or use a constraint with fewer rows");
     for (int it = 0;; ++it) {
       forward_kinematics(model, data, s.q);
       constraint_residual(sys, data, s.q, g);
       constraint_drift(sys, g, m, rad);
       if (m < 1e-12 && rad < 1e-12) break;
       constraint_jacobian(sys, data, s.q, G);
-      int rank = 0;
-      const std::string dependent = redundant_rows(sys, G, rank);
-      if (rank < nc)
-        throw ModelError("redundant constraints: " + dependent +
-                         " depend on the other constraint rows (rank " + std::to_string(rank) +
-                         " of " + std::to_string(nc) + "); remove them or use a constraint with fewer rows");
       Eigen::Index worst = 0;
       g.cwiseAbs().maxCoeff(&worst);
       if (it == 60 || !g.allFinite()) {
@@ -65,30 +68,9 @@ ConsistentState consistent_state(const System& sys, const VectorX& params, const
     constraint_jacobian(sys, data, s.q, G);
     s.v -= G.transpose() * (G * G.transpose()).ldlt().solve(G * s.v);
   }
-  // Accelerations and constraint forces from the KKT system.
-  VectorX u, tau_f;
-  std::vector<Force> fext(model.nbodies(), Force::Zero());
+  VectorX u;
   inputs.eval(t0, u);
-  forward_kinematics(model, data, s.q, s.v);
-  apply_forces(sys, data, t0, s.q, s.v, u, params, fext, tau_f);
-  const VectorX bias = rnea(model, data, s.q, s.v, VectorX::Zero(model.nv), &fext) - tau_f;
-  const int nv = model.nv;
-  MatrixX K = MatrixX::Zero(nv + nc, nv + nc);
-  VectorX rhs(nv + nc);
-  K.topLeftCorner(nv, nv) = crba(model, data, s.q);
-  rhs.head(nv) = -bias;
-  if (nc > 0) {
-    VectorX gamma;
-    forward_kinematics(model, data, s.q, s.v, VectorX::Zero(nv));
-    constraint_bias(sys, data, s.q, s.v, gamma);
-    K.topRightCorner(nv, nc) = -G.transpose();
-    K.bottomLeftCorner(nc, nv) = G;
-    rhs.tail(nc) = -gamma;
-  }
-  const VectorX x = K.partialPivLu().solve(rhs);
-  if (!x.allFinite()) throw ModelError("the initial accelerations are not finite: singular mass matrix or constraints");
-  s.vdot = x.head(nv);
-  s.lambda = x.tail(nc);
+  constrained_accelerations(sys, params, u, t0, s.q, s.v, s.vdot, s.lambda);
   return s;
 }
 

@@ -41,8 +41,8 @@ void constraint_residual(const System& sys, const Data& d, const VectorX& q, Vec
   g.resize(sys.n_constraint_rows());
   int row = 0;
   for (const Constraint& c : sys.constraints) {
-    if (c.user) {
-      g.segment(row, c.user->rows) = c.user->g(q);
+    if (c.user) {  // users see unit quaternions, whatever the integrator's trial step
+      g.segment(row, c.user->rows) = c.user->g(normalize(sys.model, q));
       row += c.user->rows;
       continue;
     }
@@ -72,7 +72,7 @@ void constraint_jacobian(const System& sys, const Data& d, const VectorX& q, Mat
   const Vector3 zero = Vector3::Zero();
   for (const Constraint& c : sys.constraints) {
     if (c.user) {
-      G.middleRows(row, c.user->rows) = c.user->G(q);
+      G.middleRows(row, c.user->rows) = c.user->G(normalize(sys.model, q));
       row += c.user->rows;
       continue;
     }
@@ -111,7 +111,8 @@ void constraint_bias(const System& sys, const Data& d, const VectorX& q, const V
       // Slow path: d/dt (G v) at fixed v by a central difference along the motion.
       const double h = 1e-6 / std::max(1.0, v.norm());
       const VectorX qp = integrate(sys.model, q, h * v), qm = integrate(sys.model, q, -h * v);
-      gamma.segment(row, c.user->rows) = (c.user->G(qp) * v - c.user->G(qm) * v) / (2.0 * h);
+      gamma.segment(row, c.user->rows) =
+          (c.user->G(normalize(sys.model, qp)) * v - c.user->G(normalize(sys.model, qm)) * v) / (2.0 * h);
       row += c.user->rows;
       continue;
     }

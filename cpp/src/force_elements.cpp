@@ -82,8 +82,11 @@ double PointSpringDamper::potential(const Model&, const ForceContext& c) const {
 void ControlLine::apply(const Model&, const ForceContext& c, std::vector<Force>& fext,
                         VectorX&) const {
   const LineState s = line_state(c.data, body_a, a, body_b, b);
-  const double T = std::max(0.0, F0(c.p) + k(c.p) * c.u[input]);  // a line cannot push
-  apply_tension(c.data, body_a, a, body_b, b, s.u, T, fext);
+  apply_tension(c.data, body_a, a, body_b, b, s.u, tension(c), fext);  // a line cannot push: T >= 0
+}
+
+double ControlLine::potential(const Model&, const ForceContext& c) const {
+  return tension(c) * line_state(c.data, body_a, a, body_b, b).length;
 }
 
 void apply_forces(const System& sys, Data& data, double t, const VectorX& q, const VectorX& v,

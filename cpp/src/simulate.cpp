@@ -16,7 +16,7 @@ namespace {
 
 struct IdaRun {
   DaeWorkspace ws;
-  std::string last_error;
+  std::string last_error, callback_error;
   bool out_of_time = false;
   IdaRun(const System& s, const VectorX& p, const InputTable& in) : ws(s, p, in) {}
 };
@@ -31,7 +31,7 @@ int residual_fn(sunrealtype t, N_Vector y, N_Vector yp, N_Vector r, void* user) 
   try {
     return dae_residual(ws, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), N_VGetArrayPointer(r)) ? 0 : 1;
   } catch (const std::exception& e) {  // e.g. a user constraint callback failing
-    run->last_error = e.what();
+    run->callback_error = e.what();
     return -1;
   }
 }
@@ -181,9 +181,18 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
         msg << "simulation stopped at t = " << tcur << " s: wall-clock budget of " << opt.max_wall_s << " s exhausted";
       else if (flag == IDA_TOO_MUCH_WORK)
         msg << "simulation stopped at t = " << tcur << " s: step budget of " << opt.max_steps << " steps exhausted";
+      else if (!run.callback_error.empty())
+        msg << "simulation stopped at t = " << tcur << " s: a callback failed: " << run.callback_error;
       else
         msg << "integration failed at t = " << tcur << " s (" << IDAGetReturnFlagName(flag) << "): " << run.last_error
             << describe_failure(sys, ws, y.head(L.nq));
+      throw SimulationError(msg.str());
+    }
+    long steps_so_far = 0;
+    IDAGetNumSteps(ida.mem, &steps_so_far);
+    if (steps_so_far > opt.max_steps) {
+      std::ostringstream msg;
+      msg << "simulation stopped at t = " << tret << " s: step budget of " << opt.max_steps << " steps exhausted";
       throw SimulationError(msg.str());
     }
     if (!y.allFinite()) {

@@ -130,7 +130,10 @@ class ControlLine : public ForceElement {
   int input = 0;
   ParamRef F0, k;
   void apply(const Model&, const ForceContext&, std::vector<Force>&, VectorX&) const override;
+  // At fixed inputs a constant tension T stores T * length.
+  double potential(const Model&, const ForceContext&) const override;
   std::shared_ptr<ForceElement> clone() const override { return std::make_shared<ControlLine>(*this); }
+  double tension(const ForceContext& c) const { return std::max(0.0, F0(c.p) + k(c.p) * c.u[input]); }
 };
 
 // Adds a world-frame force f at a body-fixed point (body frame coordinates)

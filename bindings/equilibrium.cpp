@@ -1,0 +1,34 @@
+#include <nanobind/eigen/dense.h>
+#include <nanobind/stl/vector.h>
+
+#include "alexcore/equilibrium.hpp"
+#include "bindings.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+using namespace alexcore;
+
+void bind_equilibrium(nb::module_& m) {
+  m.def("solve_steady_state", [](const System& s, const VectorX& p, const InputTable& in, const VectorX& q, const VectorX& v,
+                                 std::vector<int> free_q, std::vector<int> free_v, double t, double tol, int max_iterations) {
+    SteadyStateProblem pb{q, v, std::move(free_q), std::move(free_v), t, tol, max_iterations};
+    const SteadyState st = solve_steady_state(s, p, in, pb);
+    nb::dict d;
+    d["q"] = st.q; d["v"] = st.v; d["lambda"] = st.lambda; d["residual"] = st.residual; d["iterations"] = st.iterations;
+    return d;
+  }, "system"_a, "params"_a, "inputs"_a, "q"_a, "v"_a, "free_q"_a = std::vector<int>(), "free_v"_a = std::vector<int>(),
+     "t"_a = 0.0, "tol"_a = 1e-10, "max_iterations"_a = 100,
+     "Steady state (v' = 0, g = 0, G v = 0) by Levenberg-Marquardt over the free unknowns and lambda.");
+  m.def("linearize", [](const System& s, const VectorX& p, const InputTable& in, double t, const VectorX& q, const VectorX& v) {
+    const Linearization lin = linearize(s, p, in, t, q, v);
+    nb::dict d;
+    d["A"] = lin.A; d["N"] = lin.N; d["max_error"] = lin.max_error;
+    return d;
+  }, "system"_a, "params"_a, "inputs"_a, "t"_a, "q"_a, "v"_a,
+     "Linearised dynamics x' = A x in reduced coordinates (q = q* (+) N y, v = v* + N y'), Ridders' differences.");
+  m.def("constrained_accelerations", [](const System& s, const VectorX& p, const VectorX& u, double t, const VectorX& q, const VectorX& v) {
+    VectorX vd, lam;
+    constrained_accelerations(s, p, u, t, q, v, vd, lam);
+    return nb::make_tuple(vd, lam);
+  }, "system"_a, "params"_a, "u"_a, "t"_a, "q"_a, "v"_a);
+}
