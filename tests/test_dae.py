@@ -192,10 +192,17 @@ def test_failures_raise_with_time_and_reason():
     with pytest.raises(ac.SimulationError, match=r"at t = .* step budget of 100 steps"):
         desc.simulate(np.arange(0.0, 50.0, 0.02), max_steps=100)
 
-    def broken(q):
-        raise RuntimeError("user g failed")
     held = held_alex()
-    held.system.add_user_constraint("broken", 1, broken, lambda q: np.zeros((1, held.model.nv)))
+    calls = []
+
+    def breaks_later(q):   # fine at the initial state, fails once integration runs
+        calls.append(1)
+        if len(calls) > 20:
+            raise RuntimeError("user g failed")
+        return q[:1] - ac.neutral(held.model)[:1]
+    row = np.zeros((1, held.model.nv))
+    row[0, 0] = 1.0                     # the capsule's x translation
+    held.system.add_user_constraint("breaks_later", 1, breaks_later, lambda q: row)
     with pytest.raises((ac.SimulationError, RuntimeError), match="user g failed"):
         held.simulate([0.0, 0.1])
 
