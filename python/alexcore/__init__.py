@@ -17,3 +17,9 @@ Model.create_data = lambda self: Data(self)
 Model.to_mjcf = lambda self, path=None, **kw: to_mjcf(self, path, **kw)
 
 __all__ = [n for n in dir() if not n.startswith("_")]
+
+# Flight-path reconstruction (EKF + RTS smoother).
+from ._core import FlightPathReconstruction, ReconstructionOptions, reconstruct_flight_path
+from .reconstruction import Reconstruction, reconstruct, reconstruction_options, write_reconstruction
+
+__all__ = [n for n in dir() if not n.startswith("_")]

@@ -1,0 +1,28 @@
+// Error-state extended Kalman filter for flight-path reconstruction: strapdown
+// prediction driven by the IMU, updates from GPS position and velocity, AHRS
+// attitude, and the parafoil's flight assumption (horizontal air-relative
+// velocity = airspeed along heading + offset; ground velocity = air + wind).
+#pragma once
+
+#include <vector>
+
+#include "alexcore/reconstruction/navigation_state.hpp"
+
+namespace alexcore {
+
+// What the smoother needs from the forward pass, one entry per sample:
+// predicted[k] and filtered[k] are the estimates at sample k before and after
+// its measurements; transition[k] maps the error at k-1 to k (identity at k=0).
+struct FilterPass {
+  StateLayout layout;
+  std::vector<NavigationState> predicted, filtered;
+  std::vector<MatrixX> predicted_cov, filtered_cov, transition;
+  MatrixX innovation;      // N x kInnovationChannels, NaN where nothing was measured
+  MatrixX innovation_std;  // predicted 1-sigma of each innovation
+  explicit FilterPass(const StateLayout& l) : layout(l) {}
+};
+
+// Throws ModelError for inconsistent inputs (sizes, dt, no usable first sample).
+FilterPass run_ekf(const FlightMeasurements& z, const ReconstructionOptions& options);
+
+}  // namespace alexcore

@@ -1,0 +1,27 @@
+#include "alexcore/reconstruction/rts.hpp"
+
+#include <Eigen/Cholesky>
+
+namespace alexcore {
+
+SmoothedTrajectory rts_smooth(const FilterPass& pass) {
+  const int n = static_cast<int>(pass.filtered.size());
+  SmoothedTrajectory s;
+  s.state.resize(n);
+  s.cov.resize(n);
+  if (n == 0) return s;
+  s.state[n - 1] = pass.filtered[n - 1];
+  s.cov[n - 1] = pass.filtered_cov[n - 1];
+  for (int k = n - 2; k >= 0; --k) {
+    // Gain C = P_f F^T P_p^-1, from the symmetric solve P_p C^T = F P_f.
+    const MatrixX C =
+        Eigen::LDLT<MatrixX>(pass.predicted_cov[k + 1]).solve(pass.transition[k + 1] * pass.filtered_cov[k]).transpose();
+    const VectorX correction = C * boxminus(pass.layout, s.state[k + 1], pass.predicted[k + 1]);
+    s.state[k] = boxplus(pass.layout, pass.filtered[k], correction);
+    s.cov[k] = pass.filtered_cov[k] + C * (s.cov[k + 1] - pass.predicted_cov[k + 1]) * C.transpose();
+    s.cov[k] = 0.5 * (s.cov[k] + s.cov[k].transpose()).eval();
+  }
+  return s;
+}
+
+}  // namespace alexcore
