@@ -82,9 +82,9 @@ def _numeric(frame: pd.DataFrame, columns, source: str) -> pd.DataFrame:
     out = {}
     for c in columns:
         col = frame[c]
-        if col.dtype == object:
+        if not pd.api.types.is_numeric_dtype(col):
             text = col.astype(str).str.strip()
-            missing = (text == "") | (text.str.lower() == "nan")
+            missing = col.isna() | (text == "") | (text.str.lower() == "nan")
             values = pd.to_numeric(text.where(~missing, "nan"), errors="coerce")
             bad = values.isna() & ~missing
             if bad.any():

@@ -1,0 +1,189 @@
+"""Flight-path reconstruction (EKF + RTS) on the dev records: wind from the
+steady-wind records, no wind on the nominal ones, injected IMU biases and
+scale factors recovered within their reported uncertainty, consistency of
+the smoothed channels with the sensors, missing samples, malformed input."""
+import hashlib
+import json
+import math
+import shutil
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import alexcore as ac
+from alexcore import cli
+
+GYRO, ACCEL = ["p", "q", "r"], ["ax", "ay", "az"]
+
+
+@pytest.fixture
+def dev(shared):
+    return shared / "flight-data" / "dev"
+
+
+def truth_wind(dev, name):
+    """Wind NED (N, E) from the record's truth file (tests only)."""
+    truth = json.loads((dev / f"{name}.truth.json").read_text())
+    for e in truth["effects"]:
+        if e["name"] == "steady_wind":
+            speed, frm = e["params"]["speed_ms"], math.radians(e["params"]["from_deg"])
+            return np.array([-speed * math.cos(frm), -speed * math.sin(frm)])
+    return np.zeros(2)
+
+
+def copy_record(dev, name, tmp_path, change):
+    """A copy of a dev record in tmp_path, its samples passed through change(frame)."""
+    frame = pd.read_csv(dev / f"{name}.csv")
+    change(frame)
+    frame.to_csv(tmp_path / f"{name}.csv", index=False, float_format="%.10g")
+    shutil.copy(dev / f"{name}.json", tmp_path / f"{name}.json")
+    return tmp_path / f"{name}.csv"
+
+
+@pytest.mark.parametrize("name", ["dev_steady_wind_train", "dev_steady_wind_holdout",
+                                  "dev_nominal_train", "dev_nominal_holdout"])
+def test_wind_recovered(dev, name):
+    r = ac.reconstruct(dev / f"{name}.csv")
+    true = truth_wind(dev, name)
+    est = np.array([r.wind["n"], r.wind["e"]])
+    # Tolerance: 0.5 m/s on the vector, and the reported 1-sigma must explain the error within 3 sigma.
+    assert np.linalg.norm(est - true) < 0.5, (est, true)
+    assert np.all(np.abs(est - true) < 3 * np.array([r.wind["std_n"], r.wind["std_e"]]) + 0.05)
+    if np.linalg.norm(true) > 0:
+        frm = math.degrees(math.atan2(-true[1], -true[0])) % 360
+        assert abs((r.wind["from_deg"] - frm + 180) % 360 - 180) < 10
+        assert abs(r.wind["speed"] - np.linalg.norm(true)) < 0.5
+    # The smoothed wind is steady over the record, as the truth is.
+    assert r.states["wind_e"].std() < 0.2 and r.states["wind_n"].std() < 0.2
+    # The airspeed is a parafoil's (trim about 9.5 m/s, braked about 8).
+    assert 7.0 < r.airspeed["min"] < r.airspeed["mean"] < r.airspeed["max"] < 11.0
+
+
+def test_channels_consistent_with_sensors(dev):
+    r = ac.reconstruct("dev_nominal_train", data_dir=dev)
+    noise = r.meta["noise_std"]
+    for c, res in r.residuals.items():
+        # The smoothed channel follows the signal and leaves the sensor noise as residual.
+        assert 0.8 * noise[c] < res["rms"] < 1.1 * noise[c], (c, res)
+        st = r.innovation_stats[c]
+        assert st["count"] == len(r.channels)
+        assert 0.85 < st["normalized_rms"] < 1.15, (c, st)
+        assert abs(st["mean"]) < 0.2 * st["rms"], (c, st)  # unbiased
+    # No biases in the dev records: the estimates are zero within 3 sigma.
+    for c, (v, s) in r.biases.items():
+        assert abs(v) < 3 * s, (c, v, s)
+    assert set(r.biases) == set(GYRO + ACCEL) and r.scale_factors == {}
+    # Corrected IMU = measured - bias (no scale factors estimated).
+    measured = pd.read_csv(dev / "dev_nominal_train.csv")
+    for c in GYRO + ACCEL:
+        np.testing.assert_allclose(r.channels[c], measured[c] - r.states[f"bias_{c}"], atol=1e-12)
+
+
+BIAS = {"p": 0.01, "q": -0.008, "r": 0.012, "ax": 0.15, "ay": -0.12, "az": 0.1}
+SCALE = {"p": 0.02, "q": -0.01, "r": 0.015, "ax": 0.01, "ay": -0.01, "az": 0.005}
+
+
+@pytest.mark.parametrize("scale_factors", [False, True])
+def test_injected_imu_errors_recovered(dev, tmp_path, scale_factors):
+    def corrupt(frame):
+        for c in GYRO + ACCEL:
+            frame[c] = (1 + (SCALE[c] if scale_factors else 0.0)) * frame[c] + BIAS[c]
+
+    name = "dev_steady_wind_holdout"
+    path = copy_record(dev, name, tmp_path, corrupt)
+    r = ac.reconstruct(path, {"estimate_scale_factors": scale_factors})
+    for c in GYRO + ACCEL:
+        v, s = r.biases[c]
+        assert abs(v - BIAS[c]) < 3 * s, (c, v, s)
+        if scale_factors:
+            v, s = r.scale_factors[c]
+            assert abs(v - SCALE[c]) < 3 * s, (c, v, s)
+    # The well-observed ones are also tight: gyro biases to 5 %, horizontal accel biases to 10 %.
+    for c in GYRO + ["ax", "ay"]:
+        assert abs(r.biases[c][0] - BIAS[c]) < (0.05 if c in GYRO else 0.1) * abs(BIAS[c])
+    # The corrected IMU matches the clean record's IMU.
+    clean = pd.read_csv(dev / f"{name}.csv")
+    for c in GYRO:
+        assert np.sqrt(np.mean((r.channels[c] - clean[c]) ** 2)) < 2e-3
+    assert np.linalg.norm([r.wind["n"], r.wind["e"] - 4.0]) < 0.5
+
+
+def test_missing_samples(dev, tmp_path):
+    rows = np.arange(6001)
+
+    def drop(frame):
+        gps = ["x_n", "y_e", "z_d", "vn", "ve", "vd"]
+        frame.loc[rows % 5 != 0, gps] = np.nan          # GPS at 10 Hz
+        frame.loc[1000:1100, gps] = np.nan              # a 2 s GPS outage
+        frame.loc[2000:2010, GYRO + ACCEL] = np.nan     # an IMU dropout
+        frame.loc[3000:3050, ["phi", "theta", "psi"]] = np.nan
+        frame.loc[4000, "ay"] = np.nan                  # a single missing channel
+
+    path = copy_record(dev, "dev_steady_wind_train", tmp_path, drop)
+    text = path.read_text()
+    assert ",," in text  # missing samples are empty fields
+    r = ac.reconstruct(path)
+    frame = pd.read_csv(path)
+    for c, st in r.innovation_stats.items():
+        if c in frame:
+            assert st["count"] == frame[c].notna().sum(), c
+    nav = r.channels[["phi", "theta", "psi", "x_n", "y_e", "z_d", "vn", "ve", "vd"]]
+    assert nav.notna().all().all()  # the smoother fills every sample
+    assert r.channels.loc[2000:2010, GYRO].isna().all().all()  # no IMU samples are invented
+    # Across the outage the trajectory stays close to the (hidden) GPS of the original.
+    orig = pd.read_csv(dev / "dev_steady_wind_train.csv")
+    err = np.hypot(r.channels.loc[1000:1100, "x_n"] - orig.loc[1000:1100, "x_n"],
+                   r.channels.loc[1000:1100, "y_e"] - orig.loc[1000:1100, "y_e"])
+    assert err.max() < 2.0
+    assert np.linalg.norm([r.wind["n"], r.wind["e"] - 4.0]) < 0.5
+
+
+def test_malformed_input_clear_errors(dev, tmp_path):
+    frame = pd.read_csv(dev / "dev_nominal_train.csv").head(500)
+    meta = json.loads((dev / "dev_nominal_train.json").read_text())
+    with pytest.raises(ac.ModelError, match="missing column.*vd"):
+        ac.reconstruct((frame.drop(columns=["vd"]), meta))
+    bad = frame.astype(object)
+    bad.loc[42, "q"] = "abc"
+    with pytest.raises(ac.ModelError, match="column 'q' row 43 is not a number"):
+        ac.reconstruct((bad, meta))
+    gap = frame.drop(index=[100])
+    with pytest.raises(ac.ModelError, match="not uniformly spaced"):
+        ac.reconstruct((gap, meta))
+    none = frame.copy()
+    none[["phi", "theta", "psi"]] = np.nan
+    with pytest.raises(ac.ModelError, match="phi theta psi.*no complete sample"):
+        ac.reconstruct((none, meta))
+    with pytest.raises(ac.ModelError, match="not found"):
+        ac.reconstruct(tmp_path / "no_such_record")
+    with pytest.raises(ac.ModelError, match="unknown reconstruction option"):
+        ac.reconstruct((frame, meta), {"wind_wlak": 0.1})
+    (tmp_path / "broken.csv").write_text("t,p\n0,1\n")
+    (tmp_path / "broken.json").write_text("{not json")
+    with pytest.raises(ac.ModelError, match="broken.json: not valid JSON"):
+        ac.reconstruct(tmp_path / "broken.csv")
+    assert cli.main(["reconstruct", str(tmp_path / "broken.csv"), "--out", str(tmp_path)]) == 2
+    # The inputs are left as they were.
+    assert "vd" in frame and frame.loc[42, "q"] != "abc"
+
+
+def test_cli_writes_report_record_and_plot(dev, tmp_path, capsys):
+    src = dev / "dev_steady_wind_train.csv"
+    before = hashlib.sha256(src.read_bytes()).hexdigest()
+    assert cli.main(["reconstruct", "dev_steady_wind_train", "--data", str(dev), "--out", str(tmp_path)]) == 0
+    assert hashlib.sha256(src.read_bytes()).hexdigest() == before
+    assert "wind" in capsys.readouterr().out
+    report = json.loads((tmp_path / "dev_steady_wind_train_reconstruction.json").read_text())
+    assert abs(report["wind"]["e"] - 4.0) < 0.5 and set(report["biases"]) == set(GYRO + ACCEL)
+    assert (tmp_path / "dev_steady_wind_train_reconstruction.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # The reconstructed record is a record of the same format, and reconstructs to the same wind.
+    out = tmp_path / "dev_steady_wind_train_reconstructed.csv"
+    orig, rec = pd.read_csv(src), pd.read_csv(out)
+    assert list(rec.columns) == list(orig.columns) and len(rec) == len(orig)
+    pd.testing.assert_series_equal(rec["u1"], orig["u1"])  # untouched channels kept, gaps included
+    meta = json.loads(out.with_suffix(".json").read_text())
+    assert meta["format"] == "alex-flight-record/1" and meta["noise_std"]["x_n"] < 0.5
+    again = ac.reconstruct(out)
+    assert abs(again.wind["e"] - report["wind"]["e"]) < 0.2
+    assert not list(tmp_path.glob(".*tmp*"))
