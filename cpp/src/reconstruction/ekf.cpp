@@ -81,7 +81,7 @@ NavigationState propagate(const StateLayout& l, const ReconstructionOptions& o, 
   const Matrix3 dR = exp3(w * dt);
   y.attitude = (x.attitude * Quaternion(dR)).normalized();
 
-  F.setIdentity(l.size, l.size);
+  F = MatrixX::Identity(kNavigationRows, l.size);
   F.block<3, 3>(l.position, l.velocity).diagonal().setConstant(dt);
   F.block<3, 3>(l.velocity, l.attitude) = -R * skew(f) * dt;
   F.block<3, 3>(l.velocity, l.accel_bias) = -R * accel_gain.asDiagonal() * dt;
@@ -167,6 +167,12 @@ Linearization linearize(const StateLayout& l, const ReconstructionOptions& o, co
 
 }  // namespace
 
+MatrixX apply_transition(const MatrixX& F, const MatrixX& M) {
+  MatrixX FM = M;
+  FM.topRows(kNavigationRows).noalias() = F * M;
+  return FM;
+}
+
 FilterPass run_ekf(const FlightMeasurements& z, const ReconstructionOptions& o) {
   const int n = z.size();
   if (n < 2) throw ModelError("flight-path reconstruction: need at least 2 samples, got " + std::to_string(n));
@@ -191,13 +197,12 @@ FilterPass run_ekf(const FlightMeasurements& z, const ReconstructionOptions& o) 
 
   NavigationState x = initial_state(z);
   MatrixX P = initial_covariance(l, o);
-  MatrixX F = MatrixX::Identity(l.size, l.size), Q(l.size, l.size);
+  MatrixX F = MatrixX::Identity(kNavigationRows, l.size), Q(l.size, l.size);
   Vector3 gyro_held = first_sample(z.gyro, "p q r"), accel_held = first_sample(z.accel, "ax ay az");
-  const MatrixX I = MatrixX::Identity(l.size, l.size);
   for (int k = 0; k < n; ++k) {
     if (k > 0) {
       x = propagate(l, o, x, step_input(z.gyro, k, gyro_held), step_input(z.accel, k, accel_held), z.dt, F, Q);
-      P = F * P * F.transpose() + Q;
+      P = apply_transition(F, apply_transition(F, P).transpose()) + Q;  // F P F^T + Q, P symmetric
     }
     pass.predicted.push_back(x);
     pass.predicted_cov.push_back(P);
@@ -210,8 +215,7 @@ FilterPass run_ekf(const FlightMeasurements& z, const ReconstructionOptions& o) 
     const Eigen::LDLT<MatrixX> S_ldlt(S);
     const MatrixX K = S_ldlt.solve(PHt.transpose()).transpose();
     x = boxplus(l, x, K * lin.y);
-    const MatrixX IKH = I - K * lin.H;
-    P = IKH * P * IKH.transpose() + K * lin.r2.asDiagonal() * K.transpose();
+    P -= K * PHt.transpose();  // P - K S K^T, kept symmetric below
     P = 0.5 * (P + P.transpose()).eval();
     for (int i = 0; i < lin.y.size(); ++i) {
       pass.innovation(k, lin.channel(i)) = lin.y(i);

@@ -15,7 +15,7 @@ SmoothedTrajectory rts_smooth(const FilterPass& pass) {
   for (int k = n - 2; k >= 0; --k) {
     // Gain C = P_f F^T P_p^-1, from the symmetric solve P_p C^T = F P_f.
     const MatrixX C =
-        Eigen::LDLT<MatrixX>(pass.predicted_cov[k + 1]).solve(pass.transition[k + 1] * pass.filtered_cov[k]).transpose();
+        pass.predicted_cov[k + 1].llt().solve(apply_transition(pass.transition[k + 1], pass.filtered_cov[k])).transpose();
     const VectorX correction = C * boxminus(pass.layout, s.state[k + 1], pass.predicted[k + 1]);
     s.state[k] = boxplus(pass.layout, pass.filtered[k], correction);
     s.cov[k] = pass.filtered_cov[k] + C * (s.cov[k + 1] - pass.predicted_cov[k + 1]) * C.transpose();

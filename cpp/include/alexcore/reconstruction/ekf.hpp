@@ -10,13 +10,20 @@
 
 namespace alexcore {
 
+// The error-state transition over one step is identity but for its first
+// kNavigationRows rows (position, velocity, attitude errors); F holds those rows.
+constexpr int kNavigationRows = 9;
+// F * M for an n x n matrix M.
+MatrixX apply_transition(const MatrixX& F, const MatrixX& M);
+
 // What the smoother needs from the forward pass, one entry per sample:
 // predicted[k] and filtered[k] are the estimates at sample k before and after
 // its measurements; transition[k] maps the error at k-1 to k (identity at k=0).
 struct FilterPass {
   StateLayout layout;
   std::vector<NavigationState> predicted, filtered;
-  std::vector<MatrixX> predicted_cov, filtered_cov, transition;
+  std::vector<MatrixX> predicted_cov, filtered_cov;
+  std::vector<MatrixX> transition;  // kNavigationRows x n each
   MatrixX innovation;      // N x kInnovationChannels, NaN where nothing was measured
   MatrixX innovation_std;  // predicted 1-sigma of each innovation
   explicit FilterPass(const StateLayout& l) : layout(l) {}
