@@ -187,3 +187,24 @@ def test_cli_writes_report_record_and_plot(dev, tmp_path, capsys):
     again = ac.reconstruct(out)
     assert abs(again.wind["e"] - report["wind"]["e"]) < 0.2
     assert not list(tmp_path.glob(".*tmp*"))
+
+
+def test_core_matches_independent_numpy_filter(dev):
+    """The C++ filter + smoother against tests/reference_reconstruction.py
+    (same model, numpy + scipy Rotation) on a 30 s segment with gaps."""
+    import reference_reconstruction as ref
+    frame = pd.read_csv(dev / "dev_steady_wind_train.csv").head(1500)
+    frame.loc[frame.index % 5 != 0, ["x_n", "y_e", "z_d"]] = np.nan
+    frame.loc[700:720, ["p", "q", "r"]] = np.nan
+    frame.loc[900:950, ["phi", "theta", "psi"]] = np.nan
+    meta = json.loads((dev / "dev_steady_wind_train.json").read_text())
+    r = ac.reconstruct((frame, meta))
+    opts = ac.reconstruction_options(meta["noise_std"])
+    arrays = [frame[c].to_numpy(float) for c in (GYRO, ACCEL, ["phi", "theta", "psi"],
+                                                  ["x_n", "y_e", "z_d"], ["vn", "ve", "vd"])]
+    states, innovation = ref.reconstruct(0.02, *arrays, opts)
+    core = r.states[[n for n in r.states.columns if n != "t" and not n.startswith("std_")]].to_numpy()
+    assert core.shape == states.shape
+    scale = np.maximum(np.abs(states).max(axis=0), 1e-3)
+    np.testing.assert_allclose(core / scale, states / scale, atol=1e-7)
+    np.testing.assert_allclose(r.innovations.drop(columns="t").to_numpy(), innovation, atol=1e-8)
