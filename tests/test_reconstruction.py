@@ -80,33 +80,41 @@ def test_channels_consistent_with_sensors(dev):
         np.testing.assert_allclose(r.channels[c], measured[c] - r.states[f"bias_{c}"], atol=1e-12)
 
 
-BIAS = {"p": 0.01, "q": -0.008, "r": 0.012, "ax": 0.15, "ay": -0.12, "az": 0.1}
+# The `imu_bias` effect of shared/alex-reference (section 5), and scale factors of a few per cent.
+BIAS = {"p": 0.010, "q": -0.008, "r": 0.012, "ax": 0.15, "ay": -0.10, "az": 0.20}
 SCALE = {"p": 0.02, "q": -0.01, "r": 0.015, "ax": 0.01, "ay": -0.01, "az": 0.005}
 
 
+@pytest.mark.parametrize("name", ["dev_steady_wind_holdout", "dev_nominal_train"])
 @pytest.mark.parametrize("scale_factors", [False, True])
-def test_injected_imu_errors_recovered(dev, tmp_path, scale_factors):
+def test_injected_imu_errors_recovered(dev, tmp_path, name, scale_factors):
     def corrupt(frame):
         for c in GYRO + ACCEL:
             frame[c] = (1 + (SCALE[c] if scale_factors else 0.0)) * frame[c] + BIAS[c]
 
-    name = "dev_steady_wind_holdout"
     path = copy_record(dev, name, tmp_path, corrupt)
-    r = ac.reconstruct(path, {"estimate_scale_factors": scale_factors})
+    options = {"estimate_scale_factors": scale_factors}
+    r = ac.reconstruct(path, options)
+    # The record's own apparent IMU errors (zero in truth; see docs/reconstruction.md
+    # for the apparent ay scale factor of card A) add to the injected ones.
+    clean = ac.reconstruct(dev / f"{name}.csv", options)
     for c in GYRO + ACCEL:
         v, s = r.biases[c]
-        assert abs(v - BIAS[c]) < 3 * s, (c, v, s)
+        assert abs(v - clean.biases[c][0] - BIAS[c]) < 3 * s, (c, v, s)
         if scale_factors:
             v, s = r.scale_factors[c]
-            assert abs(v - SCALE[c]) < 3 * s, (c, v, s)
+            assert abs(v - clean.scale_factors[c][0] - SCALE[c]) < 3 * s, (c, v, s)
     # The well-observed ones are also tight: gyro biases to 5 %, horizontal accel biases to 10 %.
     for c in GYRO + ["ax", "ay"]:
         assert abs(r.biases[c][0] - BIAS[c]) < (0.05 if c in GYRO else 0.1) * abs(BIAS[c])
+    if not scale_factors:  # without scale factors the dev records' biases are zero within 3 sigma
+        assert all(abs(v - BIAS[c]) < 3 * s for c, (v, s) in r.biases.items()), r.biases
     # The corrected IMU matches the clean record's IMU.
-    clean = pd.read_csv(dev / f"{name}.csv")
+    measured = pd.read_csv(dev / f"{name}.csv")
     for c in GYRO:
-        assert np.sqrt(np.mean((r.channels[c] - clean[c]) ** 2)) < 2e-3
-    assert np.linalg.norm([r.wind["n"], r.wind["e"] - 4.0]) < 0.5
+        assert np.sqrt(np.mean((r.channels[c] - measured[c]) ** 2)) < 2e-3
+    true = truth_wind(dev, name)
+    assert np.linalg.norm([r.wind["n"] - true[0], r.wind["e"] - true[1]]) < 0.5
 
 
 def test_missing_samples(dev, tmp_path):
