@@ -167,6 +167,10 @@ def test_malformed_input_clear_errors(dev, tmp_path):
         ac.reconstruct(tmp_path / "no_such_record")
     with pytest.raises(ac.ModelError, match="unknown reconstruction option"):
         ac.reconstruct((frame, meta), {"wind_wlak": 0.1})
+    with pytest.raises(ac.ModelError, match="wind_walk must be >= 0"):
+        ac.reconstruct((frame, meta), {"wind_walk": -0.1})
+    with pytest.raises(ac.ModelError, match="position_noise must be positive"):
+        ac.reconstruct((frame, meta), noise_std={"y_e": 0.0})
     (tmp_path / "broken.csv").write_text("t,p\n0,1\n")
     (tmp_path / "broken.json").write_text("{not json")
     with pytest.raises(ac.ModelError, match="broken.json: not valid JSON"):

@@ -41,6 +41,43 @@ Vector3 step_input(const MatrixX& m, int k, Vector3& held) {
   return held;
 }
 
+// Noises and priors must be positive sigmas and walks non-negative, or the
+// covariances stop being covariances.
+void check_options(const ReconstructionOptions& o) {
+  auto positive = [](double v, const char* name) {
+    if (!(v > 0.0) || !std::isfinite(v))
+      throw ModelError(std::string("flight-path reconstruction: option ") + name + " must be positive and finite, got " +
+                       std::to_string(v));
+  };
+  auto non_negative = [](double v, const char* name) {
+    if (!(v >= 0.0) || !std::isfinite(v))
+      throw ModelError(std::string("flight-path reconstruction: option ") + name + " must be >= 0 and finite, got " +
+                       std::to_string(v));
+  };
+  for (int i = 0; i < 3; ++i) {
+    positive(o.gyro_noise(i), "gyro_noise");
+    positive(o.accel_noise(i), "accel_noise");
+    positive(o.attitude_noise(i), "attitude_noise");
+    positive(o.position_noise(i), "position_noise");
+    positive(o.velocity_noise(i), "velocity_noise");
+  }
+  if (!o.gravity.allFinite()) throw ModelError("flight-path reconstruction: option gravity must be finite");
+  positive(o.air_velocity_noise, "air_velocity_noise");
+  positive(o.air_velocity_correlation_time, "air_velocity_correlation_time");
+  non_negative(o.gyro_bias_walk, "gyro_bias_walk");
+  non_negative(o.accel_bias_walk, "accel_bias_walk");
+  non_negative(o.scale_walk, "scale_walk");
+  non_negative(o.wind_walk, "wind_walk");
+  non_negative(o.airspeed_walk, "airspeed_walk");
+  non_negative(o.heading_offset_walk, "heading_offset_walk");
+  positive(o.gyro_bias_prior, "gyro_bias_prior");
+  positive(o.accel_bias_prior, "accel_bias_prior");
+  positive(o.scale_prior, "scale_prior");
+  positive(o.wind_prior, "wind_prior");
+  positive(o.airspeed_prior, "airspeed_prior");
+  positive(o.heading_offset_prior, "heading_offset_prior");
+}
+
 NavigationState initial_state(const FlightMeasurements& z) {
   NavigationState x;
   x.position = first_sample(z.position, "x_n y_e z_d");
@@ -184,6 +221,7 @@ FilterPass run_ekf(const FlightMeasurements& z, const ReconstructionOptions& o) 
   check_channel(z.attitude, n, "attitude (phi theta psi)");
   check_channel(z.position, n, "position (x_n y_e z_d)");
   check_channel(z.velocity, n, "velocity (vn ve vd)");
+  check_options(o);
 
   FilterPass pass{StateLayout(o.estimate_scale_factors)};
   const StateLayout& l = pass.layout;
@@ -221,6 +259,9 @@ FilterPass run_ekf(const FlightMeasurements& z, const ReconstructionOptions& o) 
       pass.innovation(k, lin.channel(i)) = lin.y(i);
       pass.innovation_std(k, lin.channel(i)) = std::sqrt(S(i, i));
     }
+    if (!P.diagonal().allFinite() || !x.position.allFinite() || !x.velocity.allFinite())
+      throw SimulationError("flight-path reconstruction diverged at sample " + std::to_string(k) +
+                            " (t = " + std::to_string(k * z.dt) + " s from the first sample)");
     pass.filtered.push_back(x);
     pass.filtered_cov.push_back(P);
   }
