@@ -24,6 +24,7 @@ void bind_reconstruction(nb::module_& m) {
       .def_rw("velocity_noise", &O::velocity_noise)
       .def_rw("air_velocity_noise", &O::air_velocity_noise)
       .def_rw("air_velocity_correlation_time", &O::air_velocity_correlation_time)
+      .def_rw("innovation_gate", &O::innovation_gate)
       .def_rw("gyro_bias_walk", &O::gyro_bias_walk)
       .def_rw("accel_bias_walk", &O::accel_bias_walk)
       .def_rw("scale_walk", &O::scale_walk)
@@ -46,7 +47,8 @@ void bind_reconstruction(nb::module_& m) {
       .def_ro("accel", &R::accel)
       .def_ro("innovation_names", &R::innovation_names)
       .def_ro("innovation", &R::innovation)
-      .def_ro("innovation_std", &R::innovation_std);
+      .def_ro("innovation_std", &R::innovation_std)
+      .def_ro("rejected", &R::rejected);
 
   m.def(
       "reconstruct_flight_path",

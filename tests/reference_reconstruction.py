@@ -1,7 +1,7 @@
 """An independent numpy/scipy implementation of the flight-path reconstruction
-(error-state EKF + RTS smoother, without scale factors), written from the
-equations of docs/reconstruction.md with scipy's Rotation for the attitude
-algebra. The tests compare the C++ core against it; bench/ uses it as the
+(error-state EKF + RTS smoother, without scale factors and without the
+innovation gate), written from the equations of docs/reconstruction.md with
+scipy's Rotation for the attitude algebra. The tests compare the C++ core against it; bench/ uses it as the
 baseline."""
 import numpy as np
 from scipy.spatial.transform import Rotation

@@ -67,7 +67,7 @@ def test_channels_consistent_with_sensors(dev):
         # The smoothed channel follows the signal and leaves the sensor noise as residual.
         assert 0.8 * noise[c] < res["rms"] < 1.1 * noise[c], (c, res)
         st = r.innovation_stats[c]
-        assert st["count"] == len(r.channels)
+        assert st["count"] == len(r.channels) and st["rejected"] == 0
         assert 0.85 < st["normalized_rms"] < 1.15, (c, st)
         assert abs(st["mean"]) < 0.2 * st["rms"], (c, st)  # unbiased
     # No biases in the dev records: the estimates are zero within 3 sigma.
@@ -145,6 +145,27 @@ def test_missing_samples(dev, tmp_path):
                    r.channels.loc[1000:1100, "y_e"] - orig.loc[1000:1100, "y_e"])
     assert err.max() < 2.0
     assert np.linalg.norm([r.wind["n"], r.wind["e"] - 4.0]) < 0.5
+
+
+def test_gps_glitch_rejected_by_the_gate(dev, tmp_path):
+    def glitch(frame):
+        frame.loc[3000:3004, "x_n"] += 40.0
+        frame.loc[4000, "vn"] += 5.0
+
+    path = copy_record(dev, "dev_steady_wind_train", tmp_path, glitch)
+    clean = ac.reconstruct(dev / "dev_steady_wind_train.csv").channels
+    for gate in (6.0, 0.0):
+        r = ac.reconstruct(path, {"innovation_gate": gate})
+        err = max(np.abs(r.channels.loc[2990:3010, "x_n"] - clean.loc[2990:3010, "x_n"]).max(),
+                  np.abs(r.channels.loc[3990:4010, "vn"] - clean.loc[3990:4010, "vn"]).max())
+        if gate:
+            assert r.innovation_stats["x_n"]["rejected"] == 5
+            assert r.innovation_stats["vn"]["rejected"] == 1
+            assert sum(st["rejected"] for st in r.innovation_stats.values()) == 6
+            assert err < 0.02  # as if the glitch samples were missing
+        else:  # without the gate the glitch drags the trajectory
+            assert r.innovation_stats["x_n"]["rejected"] == 0
+            assert err > 0.2
 
 
 def test_malformed_input_clear_errors(dev, tmp_path):

@@ -158,8 +158,8 @@ class Reconstruction:
     heading_offset: dict      # mean, std, min, max [rad]
     channels: pd.DataFrame    # t, corrected p q r ax ay az, smoothed phi theta psi x_n y_e z_d vn ve vd
     states: pd.DataFrame      # t, every smoothed state and its std_<name>
-    innovations: pd.DataFrame  # t, forward-pass innovations (NaN = not measured)
-    innovation_stats: dict    # channel -> count, mean, rms, predicted_rms, normalized_rms
+    innovations: pd.DataFrame  # t, forward-pass innovations (NaN = not measured; gated ones included)
+    innovation_stats: dict    # channel -> count (used), rejected (by the gate), mean, rms, predicted_rms, normalized_rms
     residuals: dict           # channel -> rms of (reconstructed - measured), noise_std
     elapsed_s: float
     meta: dict = field(repr=False)            # the record's JSON
@@ -243,9 +243,9 @@ def reconstruct(record, options=None, *, noise_std: dict | None = None, rate_hz:
 
     stats = {}
     for i, c in enumerate(r.innovation_names):
-        y, s = r.innovation[:, i], r.innovation_std[:, i]
-        ok = np.isfinite(y)
-        stats[c] = {"count": int(ok.sum()), "mean": float(np.mean(y[ok])) if ok.any() else math.nan,
+        y, s, rejected = r.innovation[:, i], r.innovation_std[:, i], r.rejected[:, i] != 0
+        ok = np.isfinite(y) & ~rejected
+        stats[c] = {"count": int(ok.sum()), "rejected": int(rejected.sum()), "mean": float(np.mean(y[ok])) if ok.any() else math.nan,
                     "rms": float(np.sqrt(np.mean(y[ok] ** 2))) if ok.any() else math.nan,
                     "predicted_rms": float(np.sqrt(np.mean(s[ok] ** 2))) if ok.any() else math.nan,
                     "normalized_rms": float(np.sqrt(np.mean((y[ok] / s[ok]) ** 2))) if ok.any() else math.nan,

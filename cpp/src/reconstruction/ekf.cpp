@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include <Eigen/Cholesky>
 
@@ -202,6 +203,37 @@ Linearization linearize(const StateLayout& l, const ReconstructionOptions& o, co
   return lin;
 }
 
+// Drops the rows whose innovation exceeds `gate` predicted sigmas (a GPS
+// glitch, say), recording them in pass.rejected; gate <= 0 keeps every row.
+Linearization gate(const Linearization& lin, const MatrixX& P, double gate, FilterPass& pass, int k) {
+  if (gate <= 0.0) return lin;
+  std::vector<int> keep;
+  for (int i = 0; i < lin.y.size(); ++i) {
+    const double s2 = lin.H.row(i) * P * lin.H.row(i).transpose() + lin.r2(i);
+    if (std::abs(lin.y(i)) <= gate * std::sqrt(s2)) {
+      keep.push_back(i);
+    } else {
+      pass.rejected(k, lin.channel(i)) = 1;
+      pass.innovation(k, lin.channel(i)) = lin.y(i);
+      pass.innovation_std(k, lin.channel(i)) = std::sqrt(s2);
+    }
+  }
+  if (static_cast<int>(keep.size()) == lin.y.size()) return lin;
+  Linearization out;
+  const int m = static_cast<int>(keep.size());
+  out.y.resize(m);
+  out.H.resize(m, lin.H.cols());
+  out.r2.resize(m);
+  out.channel.resize(m);
+  for (int j = 0; j < m; ++j) {
+    out.y(j) = lin.y(keep[j]);
+    out.H.row(j) = lin.H.row(keep[j]);
+    out.r2(j) = lin.r2(keep[j]);
+    out.channel(j) = lin.channel(keep[j]);
+  }
+  return out;
+}
+
 }  // namespace
 
 MatrixX apply_transition(const MatrixX& F, const MatrixX& M) {
@@ -232,6 +264,7 @@ FilterPass run_ekf(const FlightMeasurements& z, const ReconstructionOptions& o) 
   pass.transition.reserve(n);
   pass.innovation.setConstant(n, kInnovationChannels, NAN);
   pass.innovation_std.setConstant(n, kInnovationChannels, NAN);
+  pass.rejected.setZero(n, kInnovationChannels);
 
   NavigationState x = initial_state(z);
   MatrixX P = initial_covariance(l, o);
@@ -246,7 +279,7 @@ FilterPass run_ekf(const FlightMeasurements& z, const ReconstructionOptions& o) 
     pass.predicted_cov.push_back(P);
     pass.transition.push_back(F);
 
-    const Linearization lin = linearize(l, o, z, k, x);
+    const Linearization lin = gate(linearize(l, o, z, k, x), P, o.innovation_gate, pass, k);
     const MatrixX PHt = P * lin.H.transpose();
     MatrixX S = lin.H * PHt;
     S.diagonal() += lin.r2;

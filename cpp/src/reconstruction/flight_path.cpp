@@ -15,6 +15,7 @@ FlightPathReconstruction reconstruct_flight_path(const FlightMeasurements& z, co
   out.innovation_names = innovation_names();
   out.innovation = pass.innovation;
   out.innovation_std = pass.innovation_std;
+  out.rejected = pass.rejected;
   out.state.resize(n, l.size);
   out.state_std.resize(n, l.size);
   out.gyro.resize(n, 3);

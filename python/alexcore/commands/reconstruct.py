@@ -27,6 +27,7 @@ def run(args):
             print(f"{title:<12} {c:<3} {v:+.5f} ± {s:.5f}")
     for c, st in r.innovation_stats.items():
         kind = " (pseudo-measurement)" if st["pseudo"] else ""
+        kind += f", {st['rejected']} rejected by the gate" if st["rejected"] else ""
         print(f"innovation {c:<6} rms {st['rms']:.4f}  predicted {st['predicted_rms']:.4f}  "
               f"normalized {st['normalized_rms']:.2f}{kind}")
     for kind, path in write_reconstruction(r, args.out).items():

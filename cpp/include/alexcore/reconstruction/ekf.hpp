@@ -26,6 +26,7 @@ struct FilterPass {
   std::vector<MatrixX> transition;  // kNavigationRows x n each
   MatrixX innovation;      // N x kInnovationChannels, NaN where nothing was measured
   MatrixX innovation_std;  // predicted 1-sigma of each innovation
+  Eigen::MatrixXi rejected;  // 1 where the innovation failed the gate and was not used
   explicit FilterPass(const StateLayout& l) : layout(l) {}
 };
 

@@ -16,6 +16,7 @@ struct FlightPathReconstruction {
   MatrixX gyro, accel; // N x 3: IMU corrected with the smoothed biases and scale factors
   std::vector<std::string> innovation_names;  // innovation_names()
   MatrixX innovation, innovation_std;          // forward-pass innovations
+  Eigen::MatrixXi rejected;                    // 1 where the innovation failed the gate
 };
 
 FlightPathReconstruction reconstruct_flight_path(const FlightMeasurements& z,

@@ -71,6 +71,7 @@ struct ReconstructionOptions {
   Vector3 velocity_noise = Vector3(0.1, 0.1, 0.15);
   double air_velocity_noise = 0.5;     // the flight assumption's horizontal misfit [m/s] ...
   double air_velocity_correlation_time = 1.0;  // ... correlated over this time [s]
+  double innovation_gate = 6.0;  // reject a measurement beyond this many predicted sigmas (<= 0: none)
   double gyro_bias_walk = 1e-5, accel_bias_walk = 1e-4, scale_walk = 1e-5;
   double wind_walk = 0.02, airspeed_walk = 0.15, heading_offset_walk = 0.005;
   double gyro_bias_prior = 0.05, accel_bias_prior = 0.5, scale_prior = 0.05;
