@@ -175,7 +175,7 @@ def test_malformed_input_clear_errors(dev, tmp_path):
         ac.reconstruct((frame.drop(columns=["vd"]), meta))
     bad = frame.astype(object)
     bad.loc[42, "q"] = "abc"
-    with pytest.raises(ac.ModelError, match="column 'q' row 43 is not a number"):
+    with pytest.raises(ac.ModelError, match="column 'q' data row 43 is not a number"):
         ac.reconstruct((bad, meta))
     gap = frame.drop(index=[100])
     with pytest.raises(ac.ModelError, match="not uniformly spaced"):

@@ -71,8 +71,9 @@ def _read_record(csv_path: Path) -> tuple[pd.DataFrame, dict]:
     except json.JSONDecodeError as e:
         raise ModelError(f"{json_path}: not valid JSON ({e})") from None
     try:
-        # Every column as text first, so that a non-number can be reported by name and row.
-        frame = pd.read_csv(csv_path, dtype=str, keep_default_na=False)
+        # Only the FORMAT's missing values count as missing; a column holding any
+        # other text stays text, and _numeric reports it by name and row.
+        frame = pd.read_csv(csv_path, keep_default_na=False, na_values=["", "nan", "NaN"])
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
         raise ModelError(f"{csv_path}: not a readable CSV ({e})") from None
     return frame, meta
@@ -89,7 +90,7 @@ def _numeric(frame: pd.DataFrame, columns, source: str) -> pd.DataFrame:
             bad = values.isna() & ~missing
             if bad.any():
                 row = int(np.flatnonzero(bad.to_numpy())[0])
-                raise ModelError(f"{source}: column '{c}' row {row + 1} is not a number: {text.iloc[row]!r}")
+                raise ModelError(f"{source}: column '{c}' data row {row + 1} is not a number: {text.iloc[row]!r}")
             out[c] = values.to_numpy(float)
         else:
             out[c] = col.to_numpy(float)
