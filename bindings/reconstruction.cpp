@@ -43,6 +43,7 @@ void bind_reconstruction(nb::module_& m) {
       .def_ro("state_names", &R::state_names)
       .def_ro("state", &R::state)
       .def_ro("state_std", &R::state_std)
+      .def_ro("middle_cov", &R::middle_cov)
       .def_ro("gyro", &R::gyro)
       .def_ro("accel", &R::accel)
       .def_ro("innovation_names", &R::innovation_names)

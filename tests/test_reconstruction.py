@@ -107,6 +107,11 @@ def test_injected_imu_errors_recovered(dev, tmp_path, name, scale_factors):
     # The well-observed ones are also tight: gyro biases to 5 %, horizontal accel biases to 10 %.
     for c in GYRO + ["ax", "ay"]:
         assert abs(r.biases[c][0] - BIAS[c]) < (0.05 if c in GYRO else 0.1) * abs(BIAS[c])
+    if scale_factors:  # az ~ -9.81 throughout: its bias and scale factor are one thing to the data
+        assert r.correlations["bias_az/scale_az"] > 0.9
+        assert r.biases["az"][1] > 10 * r.biases["ay"][1]
+    else:
+        assert not any("az" in pair for pair in r.correlations)
     if not scale_factors:  # without scale factors the dev records' biases are zero within 3 sigma
         assert all(abs(v - BIAS[c]) < 3 * s for c, (v, s) in r.biases.items()), r.biases
     # The corrected IMU matches the clean record's IMU.

@@ -162,6 +162,7 @@ class Reconstruction:
     innovations: pd.DataFrame  # t, forward-pass innovations (NaN = not measured; gated ones included)
     innovation_stats: dict    # channel -> count (used), rejected (by the gate), mean, rms, predicted_rms, normalized_rms
     residuals: dict           # channel -> rms of (reconstructed - measured), noise_std
+    correlations: dict        # "a/b" -> correlation of two constant states with |rho| >= 0.5 (mid-record)
     elapsed_s: float
     meta: dict = field(repr=False)            # the record's JSON
     record: pd.DataFrame = field(repr=False)  # the record's samples as given
@@ -176,6 +177,7 @@ class Reconstruction:
             "heading_offset": self.heading_offset,
             "innovations": self.innovation_stats,
             "residuals": self.residuals,
+            "correlations": self.correlations,
             "elapsed_s": self.elapsed_s,
         }
 
@@ -259,6 +261,13 @@ def reconstruct(record, options=None, *, noise_std: dict | None = None, rate_hz:
         residuals[c] = {"rms": float(np.sqrt(np.mean(d[ok] ** 2))) if ok.any() else math.nan,
                         "noise_std": float(noise[c]) if c in noise else None}
 
+    # Which of the constant states the data cannot tell apart (e.g. az bias and az scale factor).
+    names = list(r.state_names)
+    const = [i for i, nm in enumerate(names) if nm.startswith(("bias_", "scale_", "wind_"))]
+    cov = r.middle_cov[np.ix_(const, const)]
+    rho = cov / np.sqrt(np.outer(np.diag(cov), np.diag(cov)))
+    correlations = {f"{names[const[i]]}/{names[const[j]]}": float(rho[i, j])
+                    for i in range(len(const)) for j in range(i + 1, len(const)) if abs(rho[i, j]) >= 0.5}
     wn, we = float(states["wind_n"].mean()), float(states["wind_e"].mean())
     wind = {"n": wn, "e": we,
             "std_n": float(np.sqrt(np.mean(states["std_wind_n"] ** 2))),
@@ -270,7 +279,7 @@ def reconstruct(record, options=None, *, noise_std: dict | None = None, rate_hz:
         name=name, biases=_constant(states, "bias", IMU), scale_factors=_constant(states, "scale", IMU),
         wind=wind, airspeed=_summary(states, "airspeed"), heading_offset=_summary(states, "heading_offset"),
         channels=channels, states=states, innovations=innovations, innovation_stats=stats,
-        residuals=residuals, elapsed_s=elapsed, meta=meta, record=frame.copy())
+        residuals=residuals, correlations=correlations, elapsed_s=elapsed, meta=meta, record=frame.copy())
 
 
 # --- output -----------------------------------------------------------------

@@ -16,6 +16,7 @@ FlightPathReconstruction reconstruct_flight_path(const FlightMeasurements& z, co
   out.innovation = pass.innovation;
   out.innovation_std = pass.innovation_std;
   out.rejected = pass.rejected;
+  out.middle_cov = s.cov[n / 2];
   out.state.resize(n, l.size);
   out.state_std.resize(n, l.size);
   out.gyro.resize(n, 3);

@@ -30,5 +30,7 @@ def run(args):
         kind += f", {st['rejected']} rejected by the gate" if st["rejected"] else ""
         print(f"innovation {c:<6} rms {st['rms']:.4f}  predicted {st['predicted_rms']:.4f}  "
               f"normalized {st['normalized_rms']:.2f}{kind}")
+    for pair, rho in sorted(r.correlations.items(), key=lambda kv: -abs(kv[1])):
+        print(f"correlated   {pair:<22} {rho:+.2f}")
     for kind, path in write_reconstruction(r, args.out).items():
         print(f"wrote {kind}: {path}")

@@ -13,6 +13,8 @@ struct FlightPathReconstruction {
   std::vector<std::string> state_names;       // StateLayout::names()
   MatrixX state;       // N x nstate: smoothed values; attitude as Euler phi theta psi
   MatrixX state_std;   // N x nstate: smoothed 1-sigma; attitude as Euler-angle sigmas
+  MatrixX middle_cov;  // nstate x nstate: smoothed error-state covariance at the middle sample
+                       // (attitude block in capsule-axes rotation errors)
   MatrixX gyro, accel; // N x 3: IMU corrected with the smoothed biases and scale factors
   std::vector<std::string> innovation_names;  // innovation_names()
   MatrixX innovation, innovation_std;          // forward-pass innovations
