@@ -246,3 +246,16 @@ def test_core_matches_independent_numpy_filter(dev):
     scale = np.maximum(np.abs(states).max(axis=0), 1e-3)
     np.testing.assert_allclose(core / scale, states / scale, atol=1e-7)
     np.testing.assert_allclose(r.innovations.drop(columns="t").to_numpy(), innovation, atol=1e-8)
+
+
+def test_arrays_input_matches_record_input(dev):
+    frame = pd.read_csv(dev / "dev_nominal_holdout.csv").head(1500)
+    meta = json.loads((dev / "dev_nominal_holdout.json").read_text())
+    from_record = ac.reconstruct((frame, meta))
+    # Plain arrays: dt from t, sensor noises given by hand.
+    arrays = {c: frame[c].to_numpy() for c in frame.columns}
+    from_arrays = ac.reconstruct(arrays, noise_std=meta["noise_std"])
+    np.testing.assert_allclose(from_arrays.states.to_numpy(), from_record.states.to_numpy(), rtol=1e-9, atol=1e-12)
+    # Other noise choices give a different answer: the options are used.
+    other = ac.reconstruct(arrays, {"air_velocity_noise": 2.0})
+    assert abs(other.wind["std_n"] - from_record.wind["std_n"]) > 0.01
