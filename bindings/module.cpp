@@ -14,4 +14,5 @@ NB_MODULE(_core, m) {
   bind_multibody(m);
   bind_system(m);
   bind_equilibrium(m);
+  bind_reconstruction(m);
 }

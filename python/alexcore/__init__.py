@@ -22,6 +22,10 @@ from .camera import (Camera, CanopyFix, markers_from_record_meta, pixels_from_re
                      rotation_rpy)
 from .video import COASTED, LOST, TRACKED, ColorBlobDetector, track
 
+# Flight-path reconstruction: EKF + RTS smoother (docs/reconstruction.md).
+from ._core import FlightPathReconstruction, ReconstructionOptions, reconstruct_flight_path
+from .reconstruction import Reconstruction, reconstruct, reconstruction_options, write_reconstruction
+
 __version__ = "0.1.0"
 
 # Pinocchio-style conveniences on the C++ Model.
