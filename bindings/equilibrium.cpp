@@ -28,7 +28,8 @@ void bind_equilibrium(nb::module_& m) {
      "Linearised dynamics x' = A x in reduced coordinates (q = q* (+) N y, v = v* + N y'), Ridders' differences.");
   m.def("constrained_accelerations", [](const System& s, const VectorX& p, const VectorX& u, double t, const VectorX& q, const VectorX& v) {
     VectorX vd, lam;
-    constrained_accelerations(s, p, u, t, q, v, vd, lam);
+    const VectorX z = VectorX::Zero(s.n_aux());  // filters at rest
+    constrained_accelerations(s, p, u, t, q, v, z.data(), vd, lam);
     return nb::make_tuple(vd, lam);
   }, "system"_a, "params"_a, "u"_a, "t"_a, "q"_a, "v"_a);
 }

@@ -4,6 +4,9 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
+#include <nanobind/stl/map.h>
+
+#include "alexcore/aerodynamics.hpp"
 #include "alexcore/algorithms.hpp"
 #include "alexcore/dae.hpp"
 #include "alexcore/system.hpp"
@@ -36,6 +39,7 @@ nb::dict trajectory_dict(const Trajectory& tr) {
   d["q"] = tr.q;
   d["v"] = tr.v;
   d["vdot"] = tr.vdot;
+  d["z"] = tr.z;
   d["lambda"] = tr.lambda;
   st["steps"] = tr.stats.steps;
   st["residual_evals"] = tr.stats.residual_evals;
@@ -147,14 +151,54 @@ void bind_system(nb::module_& m) {
       }, "name"_a, "body_a"_a, "point_a"_a, "body_b"_a, "point_b"_a, "stiffness"_a, "damping"_a, "rest_length"_a,
          "tension_only"_a = false, "curve_x"_a = VectorX(), "curve_f"_a = VectorX())
       .def("add_control_line", [](System& s, const std::string& name, int ba, const Vector3& pa, int bb, const Vector3& pb,
-                                  const std::string& input, nb::handle F0, nb::handle k) {
+                                  const std::string& input, nb::handle F0, nb::handle k, nb::handle gain) {
         check_body_or_world(s, ba, name);
         check_body_or_world(s, bb, name);
         auto e = std::make_shared<ControlLine>();
         e->name = name; e->body_a = ba; e->a = pa; e->body_b = bb; e->b = pb;
-        e->input = s.input_index(input); e->F0 = param_ref(s, F0); e->k = param_ref(s, k);
+        e->input = s.input_index(input); e->F0 = param_ref(s, F0); e->k = param_ref(s, k); e->gain = param_ref(s, gain);
         add_force(s, e);
-      }, "name"_a, "body_a"_a, "point_a"_a, "body_b"_a, "point_b"_a, "input"_a, "F0"_a, "k"_a);
+      }, "name"_a, "body_a"_a, "point_a"_a, "body_b"_a, "point_b"_a, "input"_a, "F0"_a, "k"_a, "gain"_a = 1.0)
+      .def("add_parafoil_aerodynamics", [](System& s, const std::string& name, int canopy, const Vector3& cg, const Matrix3& axes,
+                                           int capsule, nb::dict coeffs, const std::string& dl, const std::string& dr,
+                                           nb::handle wind_speed, nb::handle wind_from, std::vector<std::string> gusts, bool isa) {
+        check_body_or_world(s, canopy, name);
+        check_body_or_world(s, capsule, name);
+        auto e = std::make_shared<ParafoilAerodynamics>();
+        e->name = name; e->canopy = canopy; e->canopy_cg = cg; e->canopy_axes = axes; e->capsule = capsule;
+        e->delta_l = s.input_index(dl); e->delta_r = s.input_index(dr); e->isa = isa;
+        for (const std::string& key : ParafoilAerodynamics::parameter_names()) {
+          if (!coeffs.contains(key.c_str())) throw ModelError("force '" + name + "': no value or parameter for '" + key + "'");
+          e->c[key] = param_ref(s, coeffs[key.c_str()]);
+        }
+        e->wind.speed = param_ref(s, wind_speed);
+        e->wind.from_deg = param_ref(s, wind_from);
+        if (!gusts.empty()) {
+          if (gusts.size() != 3) throw ModelError("force '" + name + "': gusts need three input channels (u, v, w)");
+          e->wind.gust_u = s.input_index(gusts[0]); e->wind.gust_v = s.input_index(gusts[1]); e->wind.gust_w = s.input_index(gusts[2]);
+        }
+        add_force(s, e);
+      }, "name"_a, "canopy"_a, "canopy_cg"_a, "canopy_axes"_a, "capsule"_a, "coefficients"_a, "delta_l"_a, "delta_r"_a,
+         "wind_speed"_a, "wind_from_deg"_a, "gust_inputs"_a = std::vector<std::string>(), "isa"_a = false)
+      .def("add_apparent_mass", [](System& s, const std::string& name, int canopy, const Vector3& cg, const Matrix3& axes,
+                                   nb::handle scale, nb::handle a_star, nb::handle t_star, nb::handle rho, nb::handle b, nb::handle c) {
+        check_body_or_world(s, canopy, name);
+        auto e = std::make_shared<ApparentMass>();
+        e->name = name; e->canopy = canopy; e->canopy_cg = cg; e->canopy_axes = axes;
+        e->scale = param_ref(s, scale); e->a_star = param_ref(s, a_star); e->t_star = param_ref(s, t_star);
+        e->rho = param_ref(s, rho); e->b = param_ref(s, b); e->c = param_ref(s, c);
+        add_force(s, e);
+      }, "name"_a, "canopy"_a, "canopy_cg"_a, "canopy_axes"_a, "scale"_a, "a_star"_a, "t_star"_a, "rho"_a, "b"_a, "c"_a)
+      .def("set_actuator", [](System& s, std::vector<std::string> channels, bool lag, bool play, nb::handle tau, nb::handle delay,
+                              nb::handle friction, nb::handle k_line) {
+        auto a = std::make_shared<Actuator>();
+        for (const auto& c : channels) a->channels.push_back(s.input_index(c));
+        a->has_lag = lag; a->has_play = play;
+        a->tau = param_ref(s, tau); a->delay = param_ref(s, delay); a->friction = param_ref(s, friction); a->k_line = param_ref(s, k_line);
+        s.actuator = a;
+      }, "channels"_a, "lag"_a, "play"_a, "tau"_a, "delay"_a, "friction"_a, "k_line"_a,
+         "The actuator stage: commands delayed, lagged (lag) and passed through the line-guide play (play).")
+      .def_prop_ro("n_aux", &System::n_aux);
 
   nb::class_<InputTable>(m, "InputTable")
       .def("__init__", [](InputTable* t, std::vector<std::string> names, const VectorX& time, const MatrixX& u) {
@@ -176,18 +220,19 @@ void bind_system(nb::module_& m) {
       .def_rw("max_wall_s", &SimulationOptions::max_wall_s);
 
   m.def("simulate_dae", [](const System& s, const VectorX& p, const InputTable& in, const VectorX& q0, const VectorX& v0,
-                           const VectorX& t_out, const SimulationOptions& opt) {
+                           const VectorX& t_out, const SimulationOptions& opt, const VectorX& z0) {
     Trajectory tr;
     {
       nb::gil_scoped_release release;  // user constraints re-acquire it through nb::callable
-      tr = simulate(s, p, in, State{q0, v0}, t_out, opt);
+      tr = simulate(s, p, in, State{q0, v0, z0}, t_out, opt);
     }
     return trajectory_dict(tr);
-  }, "system"_a, "params"_a, "inputs"_a, "q0"_a, "v0"_a, "t_out"_a, "options"_a = SimulationOptions());
+  }, "system"_a, "params"_a, "inputs"_a, "q0"_a, "v0"_a, "t_out"_a, "options"_a = SimulationOptions(),
+     "z0"_a = VectorX(), "Integrates the DAE from (q0, v0, z0) (z0 empty: auxiliary states at rest) and samples at t_out.");
   m.def("consistent_state", [](const System& s, const VectorX& p, const InputTable& in, double t0, const VectorX& q0, const VectorX& v0) {
     const ConsistentState c = consistent_state(s, p, in, t0, q0, v0);
     nb::dict d;
-    d["q"] = c.q; d["v"] = c.v; d["vdot"] = c.vdot; d["lambda"] = c.lambda;
+    d["q"] = c.q; d["v"] = c.v; d["z"] = c.z; d["vdot"] = c.vdot; d["lambda"] = c.lambda;
     return d;
   }, "system"_a, "params"_a, "inputs"_a, "t0"_a, "q0"_a, "v0"_a);
   m.def("constraint_residual", [](const System& s, Data& d, const VectorX& q) {
@@ -209,5 +254,6 @@ void bind_system(nb::module_& m) {
     return potential_of_forces(s, d, t, q, v, u, p);
   }, "system"_a, "data"_a, "t"_a, "q"_a, "v"_a, "u"_a, "params"_a);
   m.def("lock_relative_motion", &lock_relative_motion, "system"_a, "q_ref"_a);
+  m.def("parafoil_parameter_names", &ParafoilAerodynamics::parameter_names);
   m.def("locked_configuration", &locked_configuration, "full"_a, "locked"_a, "q"_a);
 }

@@ -24,7 +24,7 @@ std::string redundant_rows(const System& sys, const MatrixX& G, int& rank) {
 }  // namespace
 
 ConsistentState consistent_state(const System& sys, const VectorX& params, const InputTable& inputs,
-                                 double t0, const VectorX& q0, const VectorX& v0) {
+                                 double t0, const VectorX& q0, const VectorX& v0, const VectorX& z0) {
   const Model& model = sys.model;
   check_configuration(model, q0);
   check_velocity(model, v0, "v0");
@@ -68,9 +68,16 @@ ConsistentState consistent_state(const System& sys, const VectorX& params, const
     constraint_jacobian(sys, data, s.q, G);
     s.v -= G.transpose() * (G * G.transpose()).ldlt().solve(G * s.v);
   }
+  s.z = z0.size() ? z0 : steady_aux(sys, inputs, params, t0);
+  if (s.z.size() != sys.n_aux()) throw ModelError("auxiliary states have the wrong size");
   VectorX u;
-  inputs.eval(t0, u);
-  constrained_accelerations(sys, params, u, t0, s.q, s.v, s.vdot, s.lambda);
+  effective_inputs(sys, inputs, params, t0, s.z.data(), u);
+  constrained_accelerations(sys, params, u, t0, s.q, s.v, s.z.data(), s.vdot, s.lambda);
+  s.zdot = VectorX::Zero(s.z.size());
+  if (s.z.size() > 0) {
+    forward_kinematics(model, data, s.q, s.v, s.vdot);
+    aux_rates(sys, inputs, data, t0, s.q, s.v, u, params, s.z.data(), s.zdot.data());
+  }
   return s;
 }
 

@@ -6,7 +6,7 @@
 namespace alexcore {
 
 DaeLayout::DaeLayout(const System& sys)
-    : nq(sys.model.nq), nv(sys.model.nv), nc(sys.n_constraint_rows()), nquat(0) {
+    : nq(sys.model.nq), nv(sys.model.nv), nz(sys.n_aux()), nc(sys.n_constraint_rows()), nquat(0) {
   for (const Joint& j : sys.model.joints) {
     if (j.type == JointType::Spherical) quat_offsets.push_back(j.idx_q);
     if (j.type == JointType::FreeFlyer) quat_offsets.push_back(j.idx_q + 3);
@@ -24,6 +24,7 @@ DaeWorkspace::DaeWorkspace(const System& s, const VectorX& params, const InputTa
   vd.setZero(nv);
   w.setZero(nv);
   G.setZero(layout.nc, nv);
+  zdot.setZero(layout.nz);
 }
 
 bool dae_residual(DaeWorkspace& ws, double t, const double* y, const double* yp, double* r) {
@@ -37,10 +38,15 @@ bool dae_residual(DaeWorkspace& ws, double t, const double* y, const double* yp,
   const Eigen::Map<const VectorX> mu_g(y + L.imu(), L.nc);
   Eigen::Map<VectorX> res(r, L.size());
 
-  ws.inputs.eval(t, ws.u);
+  const double* z = y + L.iz();
+  effective_inputs(ws.sys, ws.inputs, ws.p, t, z, ws.u);
   forward_kinematics(model, ws.data, ws.q, ws.v);
-  apply_forces(ws.sys, ws.data, t, ws.q, ws.v, ws.u, ws.p, ws.fext, ws.tau_f);
+  apply_forces(ws.sys, ws.data, t, ws.q, ws.v, ws.u, ws.p, ws.fext, ws.tau_f, z);
   const VectorX& tau = rnea(model, ws.data, ws.q, ws.v, ws.vd, &ws.fext);
+  if (L.nz > 0) {  // filters may use the accelerations now in data
+    aux_rates(ws.sys, ws.inputs, ws.data, t, ws.q, ws.v, ws.u, ws.p, z, ws.zdot.data());
+    res.segment(L.iz(), L.nz) = Eigen::Map<const VectorX>(yp + L.iz(), L.nz) - ws.zdot;
+  }
   constraint_residual(ws.sys, ws.data, ws.q, ws.g);
   constraint_jacobian(ws.sys, ws.data, ws.q, ws.G);
 

@@ -7,14 +7,15 @@
 namespace alexcore {
 
 void constrained_accelerations(const System& sys, const VectorX& p, const VectorX& u, double t,
-                               const VectorX& q, const VectorX& v, VectorX& vdot, VectorX& lambda) {
+                               const VectorX& q, const VectorX& v, const double* z, VectorX& vdot,
+                               VectorX& lambda) {
   const Model& model = sys.model;
   const int nv = model.nv, nc = sys.n_constraint_rows();
   Data data(model);
   std::vector<Force> fext(model.nbodies(), Force::Zero());
   VectorX tau_f;
   forward_kinematics(model, data, q, v);
-  apply_forces(sys, data, t, q, v, u, p, fext, tau_f);
+  apply_forces(sys, data, t, q, v, u, p, fext, tau_f, z);
   const VectorX bias = rnea(model, data, q, v, VectorX::Zero(nv), &fext) - tau_f;
   MatrixX K = MatrixX::Zero(nv + nc, nv + nc);
   VectorX rhs(nv + nc);
@@ -68,6 +69,8 @@ SteadyState solve_steady_state(const System& sys, const VectorX& p, const InputT
   MatrixX G;
   // Dynamics residual at v' = 0 with the constraint forces that balance it
   // best removed: what is left must vanish in equilibrium.
+  const VectorX z_rest = steady_aux(sys, inputs, p, pb.t);
+  y.segment(L.iz(), L.nz) = z_rest;
   auto unbalanced = [&](const VectorX& q, const VectorX& v, VectorX& lambda) {
     y.head(L.nq) = q;
     y.segment(L.iv(), L.nv) = v;
@@ -198,12 +201,13 @@ Linearization linearize(const System& sys, const VectorX& p, const InputTable& i
   const MatrixX& N = lin.N;
   const int nd = static_cast<int>(N.cols());
   VectorX u, vdot, lambda;
-  inputs.eval(t, u);
+  const VectorX z_rest = steady_aux(sys, inputs, p, t);
+  effective_inputs(sys, inputs, p, t, z_rest.data(), u);
   auto f = [&](const VectorX& x) {
     const VectorX dq = N * x.head(nd);
     const VectorX qq = integrate(model, q, dq);
     const VectorX vv = v + N * x.tail(nd);
-    constrained_accelerations(sys, p, u, t, qq, vv, vdot, lambda);
+    constrained_accelerations(sys, p, u, t, qq, vv, z_rest.data(), vdot, lambda);
     VectorX out(2 * nd);
     out.head(nd) = x.tail(nd) - N.transpose() * adjoint_term(model, v, dq);
     out.tail(nd) = N.transpose() * vdot;

@@ -90,11 +90,30 @@ double ControlLine::potential(const Model&, const ForceContext& c) const {
 }
 
 void apply_forces(const System& sys, Data& data, double t, const VectorX& q, const VectorX& v,
-                  const VectorX& u, const VectorX& p, std::vector<Force>& fext, VectorX& tau) {
+                  const VectorX& u, const VectorX& p, std::vector<Force>& fext, VectorX& tau,
+                  const double* z) {
   for (Force& f : fext) f.setZero();
   tau.setZero(sys.model.nv);
-  const ForceContext ctx{t, q, v, u, p, data};
-  for (const auto& e : sys.forces) e->apply(sys.model, ctx, fext, tau);
+  int offset = sys.actuator ? sys.actuator->n_aux() : 0;  // the elements' states follow the actuator's
+  for (const auto& e : sys.forces) {
+    const ForceContext ctx{t, q, v, u, p, data, z ? z + offset : nullptr};
+    e->apply(sys.model, ctx, fext, tau);
+    offset += e->n_aux();
+  }
+}
+
+void aux_rates(const System& sys, const InputTable& inputs, const Data& data, double t, const VectorX& q,
+               const VectorX& v, const VectorX& u, const VectorX& p, const double* z, double* zdot) {
+  int offset = 0;
+  if (sys.actuator) {
+    sys.actuator->rate(t, inputs, p, z, zdot);
+    offset = sys.actuator->n_aux();
+  }
+  for (const auto& e : sys.forces) {
+    const ForceContext ctx{t, q, v, u, p, data, z + offset};
+    e->aux_rate(sys.model, ctx, zdot + offset);
+    offset += e->n_aux();
+  }
 }
 
 double potential_of_forces(const System& sys, Data& data, double t, const VectorX& q,
@@ -106,4 +125,12 @@ double potential_of_forces(const System& sys, Data& data, double t, const Vector
   return U;
 }
 
+}  // namespace alexcore
+
+namespace alexcore {
+VectorX steady_aux(const System& sys, const InputTable& inputs, const VectorX& p, double t) {
+  VectorX z = VectorX::Zero(sys.n_aux());
+  if (sys.actuator) sys.actuator->steady(t, inputs, p, z.data());
+  return z;
+}
 }  // namespace alexcore

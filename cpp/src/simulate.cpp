@@ -95,7 +95,7 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
     if (!(t_out[k] > t_out[k - 1])) throw ModelError("simulate: output times must be strictly increasing");
   if (!(opt.rtol > 0) || !(opt.atol_q > 0) || !(opt.atol_v > 0)) throw ModelError("simulate: tolerances must be positive");
 
-  const ConsistentState cs = consistent_state(sys, params, inputs, t_out[0], x0.q, x0.v);
+  const ConsistentState cs = consistent_state(sys, params, inputs, t_out[0], x0.q, x0.v, x0.z);
   IdaRun run(sys, params, inputs);
   DaeWorkspace& ws = run.ws;
   const DaeLayout& L = ws.layout;
@@ -117,11 +117,14 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
   yp.setZero();
   y.head(L.nq) = cs.q;
   y.segment(L.iv(), L.nv) = cs.v;
+  y.segment(L.iz(), L.nz) = cs.z;
   y.segment(L.ilambda(), L.nc) = cs.lambda;
   tangent_apply(sys.model, cs.q, cs.v, yp.head(L.nq));
   yp.segment(L.iv(), L.nv) = cs.vdot;
+  yp.segment(L.iz(), L.nz) = cs.zdot;
   atol.head(L.nq).setConstant(opt.atol_q);
   atol.segment(L.iv(), L.nv).setConstant(opt.atol_v);
+  atol.segment(L.iz(), L.nz).setConstant(opt.atol_q);
   atol.tail(N - L.ilambda()).setConstant(1.0);  // algebraic: excluded from the error test
   id.head(L.ilambda()).setConstant(1.0);
   id.tail(N - L.ilambda()).setZero();
@@ -151,6 +154,7 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
   tr.q.resize(n_out, L.nq);
   tr.v.resize(n_out, L.nv);
   tr.vdot.resize(n_out, L.nv);
+  tr.z.resize(n_out, L.nz);
   tr.lambda.resize(n_out, L.nc);
   Data data(sys.model);
   VectorX g;
@@ -158,6 +162,7 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
     tr.q.row(k) = y.head(L.nq).transpose();
     tr.v.row(k) = y.segment(L.iv(), L.nv).transpose();
     tr.vdot.row(k) = yp.segment(L.iv(), L.nv).transpose();
+    tr.z.row(k) = y.segment(L.iz(), L.nz).transpose();
     tr.lambda.row(k) = y.segment(L.ilambda(), L.nc).transpose();
     if (L.nc > 0) {
       const VectorX q = y.head(L.nq);

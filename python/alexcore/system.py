@@ -27,6 +27,7 @@ class SystemDescription:
     tree: ModelDescription
     system: _core.System
     elements: list[dict] = field(default_factory=list)   # resolved constraints and forces, in order
+    groups: dict[str, list[str]] = field(default_factory=dict)  # named parameter groups (e.g. the lateral 13)
 
     def add(self, element: dict, where: str = "") -> None:
         """Adds a resolved constraint or force element (dict as load_system makes them)."""
@@ -113,7 +114,15 @@ def _add_to_core(sys: _core.System, e: dict):
         sys.add_point_spring_damper(e["name"], e["body_a"], e["point_a"], e["body_b"], e["point_b"], e["stiffness"],
                                     e["damping"], e["rest_length"], e["tension_only"], e["curve_x"], e["curve_f"])
     elif kind == "control_line":
-        sys.add_control_line(e["name"], e["body_a"], e["point_a"], e["body_b"], e["point_b"], e["input"], e["F0"], e["k"])
+        sys.add_control_line(e["name"], e["body_a"], e["point_a"], e["body_b"], e["point_b"], e["input"], e["F0"], e["k"],
+                             e.get("gain", 1.0))
+    elif kind == "parafoil_aero":
+        sys.add_parafoil_aerodynamics(e["name"], e["canopy"], e["canopy_cg"], e["canopy_axes"], e["capsule"],
+                                      e["coefficients"], e["delta_l"], e["delta_r"], e["wind_speed"], e["wind_from_deg"],
+                                      e["gusts"], e["isa"])
+    elif kind == "apparent_mass":
+        sys.add_apparent_mass(e["name"], e["canopy"], e["canopy_cg"], e["canopy_axes"], e["scale"], e["a_star"],
+                              e["t_star"], e["rho"], e["b"], e["c"])
     else:
         raise ModelFileError(f"unknown element type {kind!r}")
 
@@ -188,9 +197,38 @@ def load_system(path_or_dict=None, source: str | None = None) -> SystemDescripti
             desc.add(e, where)
         elif kind == "control_line":
             desc.add(dict(type=kind, name=f.get("name", where), **two_sites(f, where), input=f.get("input", ""),
-                          F0=val("F0"), k=val("k")), where)
+                          F0=val("F0"), k=val("k"), gain=val("gain", 1.0)), where)
+        elif kind in ("parafoil_aero", "apparent_mass"):
+            canopy = f.get("canopy", "canopy")
+            if canopy not in tree.model.body_names:
+                raise ModelFileError(f"{src}: {where} names unknown body '{canopy}'")
+            cg_site = tree.site(f.get("canopy_cg", "canopy_cg"))
+            e = dict(type=kind, name=f.get("name", kind), canopy=desc.body(canopy), canopy_cg=cg_site.p,
+                     canopy_axes=np.eye(3))
+            if kind == "parafoil_aero":
+                e.update(capsule=desc.body(f.get("capsule", "capsule")), delta_l=f.get("delta_l", "delta_l"),
+                         delta_r=f.get("delta_r", "delta_r"), wind_speed=val("wind_speed"),
+                         wind_from_deg=val("wind_from_deg"), gusts=list(f.get("gusts", [])),
+                         isa=f.get("atmosphere", "constant") == "isa",
+                         coefficients={k: val(k, k) for k in _core.parafoil_parameter_names()})
+            else:
+                e.update({k: val(k, k) for k in ("scale", "a_star", "t_star", "rho", "b", "c")})
+            desc.add(e, where)
         else:
             raise ModelFileError(f"{src}: {where}: unknown force type {kind!r}")
+    act = raw.get("actuator", {})
+    if act.get("enabled", False):
+        aval = lambda key: _value(act.get(key, 0.0), params, f"actuator.{key}", src)
+        try:
+            sys.set_actuator(list(act.get("channels", [])), bool(act.get("lag", False)), bool(act.get("play", False)),
+                             aval("tau"), aval("delay"), aval("friction"), aval("k_line"))
+        except ValueError as e:
+            raise ModelFileError(f"{src}: actuator: {e}") from None
+    desc.groups = {k: list(v) for k, v in raw.get("groups", {}).items()}
+    for gname, names in desc.groups.items():
+        for n in names:
+            if n not in params:
+                raise ModelFileError(f"{src}: groups.{gname} names unknown parameter '{n}'")
     return desc
 
 

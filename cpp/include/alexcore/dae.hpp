@@ -2,11 +2,12 @@
 // stabilised index-2 form of Gear, Gupta and Leimkuhler (GGL):
 //
 //   q' = T(q) (v - G^T mu_g) - quat mu_quat      (nq)   kinematics, projected
-//   M(q) v' + h(q, v) - Q(t, q, v) - G^T lambda  (nv)   dynamics, by RNEA
+//   M(q) v' + h(q, v) - Q(t, q, v, z) - G^T lambda  (nv)   dynamics, by RNEA
+//   z' - phi(t, q, v, v', z)                     (nz)   auxiliary states (actuator, filters)
 //   G(q) v                                       (nc)   velocity constraints
 //   g(q); (|quat|^2 - 1) / 2 per quaternion      (nc + nquat) position constraints
 //
-// y = [q, v, lambda, mu]. The position constraints and unit quaternions hold
+// y = [q, v, z, lambda, mu]. The position constraints and unit quaternions hold
 // to the Newton tolerance at every step (no drift), and the index is 2, which
 // IDA integrates reliably with the algebraic variables excluded from the
 // error test. See docs/dae.md.
@@ -40,22 +41,25 @@ struct Trajectory {
   MatrixX q;       // N x nq
   MatrixX v;       // N x nv
   MatrixX vdot;    // N x nv
+  MatrixX z;       // N x nz auxiliary states
   MatrixX lambda;  // N x nc (constraint forces, in the units of the rows)
   SimulationStats stats;
 };
 
 struct State {
   VectorX q, v;
+  VectorX z;  // auxiliary states; empty: at rest for the first commands
 };
 
 // Layout of the DAE vector.
 struct DaeLayout {
-  int nq, nv, nc, nquat;
+  int nq, nv, nz, nc, nquat;
   std::vector<int> quat_offsets;  // index in q of each quaternion
-  int size() const { return nq + nv + nc + nc + nquat; }
+  int size() const { return nq + nv + nz + nc + nc + nquat; }
   int iv() const { return nq; }
-  int ilambda() const { return nq + nv; }
-  int imu() const { return nq + nv + nc; }
+  int iz() const { return nq + nv; }
+  int ilambda() const { return nq + nv + nz; }
+  int imu() const { return nq + nv + nz + nc; }
   explicit DaeLayout(const System& sys);
 };
 
@@ -68,7 +72,7 @@ struct DaeWorkspace {
   DaeLayout layout;
   Data data;
   std::vector<Force> fext;
-  VectorX tau_f, u, g, q, v, qd, vd, w;
+  VectorX tau_f, u, g, q, v, qd, vd, w, zdot;
   MatrixX G;
   long evals = 0;
   std::chrono::steady_clock::time_point deadline;
@@ -86,10 +90,10 @@ void constraint_drift(const System& sys, const VectorX& g, double& metres, doubl
 // system. Throws ModelError for redundant constraints or a violation that
 // cannot be repaired, naming the constraints.
 struct ConsistentState {
-  VectorX q, v, vdot, lambda;
+  VectorX q, v, z, vdot, zdot, lambda;
 };
 ConsistentState consistent_state(const System& sys, const VectorX& params, const InputTable& inputs,
-                                 double t0, const VectorX& q0, const VectorX& v0);
+                                 double t0, const VectorX& q0, const VectorX& v0, const VectorX& z0 = VectorX());
 
 // Integrates from x0 at t_out[0] and reports the state at every t_out.
 Trajectory simulate(const System& sys, const VectorX& params, const InputTable& inputs,

@@ -7,8 +7,10 @@ namespace alexcore {
 
 // Constrained forward dynamics: v' and lambda from the KKT system
 // [M -G^T; G 0] [v'; lambda] = [Q - h; -gamma].
+// u are the effective inputs and z the auxiliary states (null when there are none).
 void constrained_accelerations(const System& sys, const VectorX& p, const VectorX& u, double t,
-                               const VectorX& q, const VectorX& v, VectorX& vdot, VectorX& lambda);
+                               const VectorX& q, const VectorX& v, const double* z, VectorX& vdot,
+                               VectorX& lambda);
 
 struct SteadyStateProblem {
   VectorX q, v;                 // initial guess; v components not free are held
@@ -31,7 +33,8 @@ struct SteadyState {
 SteadyState solve_steady_state(const System& sys, const VectorX& p, const InputTable& inputs,
                                const SteadyStateProblem& problem);
 
-// Linearised dynamics about (q, v) on the constraint manifold, in reduced
+// Linearised dynamics about (q, v) on the constraint manifold (auxiliary
+// states held at rest: actuator and filter dynamics are not in A), in reduced
 // coordinates y: q = q* (+) N y, v = v* + N y'. Returns A (2 ndof square),
 // with x = [y; y'] and x' = A x, and the basis N (nv x ndof). Derivatives by
 // Ridders' extrapolated central differences (error estimate in max_error).

@@ -75,19 +75,25 @@ struct ForceContext {
   double t;
   const VectorX& q;
   const VectorX& v;
-  const VectorX& u;        // input channels at t
+  const VectorX& u;        // input channels at t, after the actuator stage
   const VectorX& p;        // parameter values
   const Data& data;        // forward kinematics of (q, v) done
+  const double* z = nullptr;  // the element's auxiliary states (n_aux of them)
 };
 
 // A force element adds spatial forces on bodies (body frames, at the body
-// origin) and generalised joint forces.
+// origin) and generalised joint forces. It may carry auxiliary states z
+// (filters), whose rates z' = phi(...) it supplies once the accelerations
+// are known; at rest they are zero.
 class ForceElement {
  public:
   virtual ~ForceElement() = default;
   std::string name;
   virtual void apply(const Model& model, const ForceContext& ctx, std::vector<Force>& fext,
                      VectorX& tau) const = 0;
+  virtual int n_aux() const { return 0; }
+  // z' = phi(t, q, v, v', z); ctx.data holds the kinematics of (q, v, v').
+  virtual void aux_rate(const Model&, const ForceContext&, double* /*zdot*/) const {}
   // Stored potential energy of conservative parts (springs), for energy checks.
   virtual double potential(const Model&, const ForceContext&) const { return 0.0; }
   // Copy of the element with its bodies and joints mapped to another model
@@ -129,11 +135,14 @@ class ControlLine : public ForceElement {
   Vector3 a = Vector3::Zero(), b = Vector3::Zero();
   int input = 0;
   ParamRef F0, k;
+  ParamRef gain{-1, 1.0};  // the study's branch switch (0 switches the line force off)
   void apply(const Model&, const ForceContext&, std::vector<Force>&, VectorX&) const override;
   // At fixed inputs a constant tension T stores T * length.
   double potential(const Model&, const ForceContext&) const override;
   std::shared_ptr<ForceElement> clone() const override { return std::make_shared<ControlLine>(*this); }
-  double tension(const ForceContext& c) const { return std::max(0.0, F0(c.p) + k(c.p) * c.u[input]); }
+  double tension(const ForceContext& c) const {
+    return gain(c.p) * std::max(0.0, F0(c.p) + k(c.p) * c.u[input]);
+  }
 };
 
 // Adds a world-frame force f at a body-fixed point (body frame coordinates)
@@ -141,14 +150,35 @@ class ControlLine : public ForceElement {
 void add_point_force(const Data& data, int body, const Vector3& point, const Vector3& f_world,
                      std::vector<Force>& fext);
 
+// The actuator stage between commanded and effective inputs (the strokes
+// that pull the lines and deflect the canopy): dead time, first-order lag,
+// and the play that line-guide friction causes. Its states are the lagged
+// stroke and the trailing-edge stroke per channel.
+class Actuator {
+ public:
+  std::vector<int> channels;   // input channels it acts on
+  bool has_lag = false, has_play = false;
+  ParamRef tau, delay, friction, k_line;  // play half-width = friction / k_line
+  double tau_play = 0.02;      // how fast the trailing edge follows outside the play [s]
+  int n_aux() const { return (int(has_lag) + int(has_play)) * static_cast<int>(channels.size()); }
+  // Effective inputs from the commands (inputs at t - delay) and the states.
+  void effective(double t, const InputTable& inputs, const VectorX& p, const double* z, VectorX& u) const;
+  // z' of the states.
+  void rate(double t, const InputTable& inputs, const VectorX& p, const double* z, double* zdot) const;
+  // States at rest for the commands at t.
+  void steady(double t, const InputTable& inputs, const VectorX& p, double* z) const;
+};
+
 struct System {
   Model model;
   std::vector<Constraint> constraints;
   std::vector<std::shared_ptr<const ForceElement>> forces;
   Parameters parameters;
   std::vector<std::string> input_names;
+  std::shared_ptr<const Actuator> actuator;  // none: effective inputs = commands
 
   int n_constraint_rows() const;
+  int n_aux() const;  // actuator states, then each force element's
   int input_index(const std::string& name) const;  // throws ModelError naming it
 };
 
@@ -162,9 +192,21 @@ void constraint_bias(const System& sys, const Data& data, const VectorX& q, cons
 // Which constraint a row belongs to, for error messages.
 std::string constraint_row_name(const System& sys, int row);
 
-// Sum of all force elements at (t, q, v): fext per body and joint forces tau.
+// Sum of all force elements at (t, q, v, z): fext per body and joint forces
+// tau; u are the effective inputs, z all auxiliary states (may be null when n_aux is 0).
 void apply_forces(const System& sys, Data& data, double t, const VectorX& q, const VectorX& v,
-                  const VectorX& u, const VectorX& p, std::vector<Force>& fext, VectorX& tau);
+                  const VectorX& u, const VectorX& p, std::vector<Force>& fext, VectorX& tau,
+                  const double* z = nullptr);
+// Effective inputs at t from the commands and the actuator states.
+void effective_inputs(const System& sys, const InputTable& inputs, const VectorX& p, double t, const double* z,
+                      VectorX& u);
+// Auxiliary-state rates of the force elements (after the kinematics of (q, v, v') are in data).
+// All auxiliary-state rates: the actuator's, then the force elements' (after
+// the kinematics of (q, v, v') are in data).
+void aux_rates(const System& sys, const InputTable& inputs, const Data& data, double t, const VectorX& q,
+               const VectorX& v, const VectorX& u, const VectorX& p, const double* z, double* zdot);
+// Auxiliary states at rest for the commands at t.
+VectorX steady_aux(const System& sys, const InputTable& inputs, const VectorX& p, double t);
 double potential_of_forces(const System& sys, Data& data, double t, const VectorX& q,
                            const VectorX& v, const VectorX& u, const VectorX& p);
 

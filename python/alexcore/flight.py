@@ -1,0 +1,255 @@
+"""The flying ALEX: the constrained mechanism with its aerodynamics (C++,
+evaluated inside the DAE residual: monolithic coupling, no exchange lag),
+the process-side effects of the effect library switched on as branches of
+the model, trim and flight simulation.
+
+Effects change the model file before it is loaded (data, not code paths):
+a parameter value, an element switched on, the actuator stage, or for
+line_elasticity a slide joint inserted in each riser. Switched off, each is
+exactly the nominal model.
+"""
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _core
+from .model import DATA_DIR
+from .system import SystemDescription, load_system
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover
+    import tomli as tomllib
+
+PROCESS_EFFECTS = ("turbulence", "steady_wind", "apparent_mass", "actuator_lag", "control_line_friction",
+                   "line_elasticity", "relative_motion_drag")
+MEASUREMENT_EFFECTS = ("camera_misalignment", "lens_distortion", "imu_bias")
+GUSTS = ("gust_u", "gust_v", "gust_w")
+
+
+@dataclass
+class TrimState:
+    q: np.ndarray
+    v: np.ndarray
+    airspeed: float
+    horizontal_speed: float
+    sink_rate: float
+    glide_ratio: float
+    alpha: float
+    relative_position: np.ndarray   # canopy CG in capsule axes
+    delta_l: float = 0.0
+    delta_r: float = 0.0
+
+
+@dataclass
+class FlightTrajectory:
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    vdot: np.ndarray
+    z: np.ndarray
+    inputs: _core.InputTable
+    stats: dict = field(default_factory=dict)
+
+
+def _effect_params(effect: dict) -> dict:
+    return dict(effect.get("params", {}))
+
+
+def apply_process_effects(raw: dict, effects) -> dict:
+    """The model file with the process-side effects switched on (a copy)."""
+    raw = copy.deepcopy(raw)
+    params = raw.setdefault("parameters", {})
+    for e in effects:
+        name, ep = e["name"], _effect_params(e)
+        if name in MEASUREMENT_EFFECTS or name == "turbulence":
+            continue   # sensors, resp. the gust inputs, carry these
+        if name not in PROCESS_EFFECTS:
+            raise ValueError(f"unknown effect '{name}' (process: {', '.join(PROCESS_EFFECTS)}; "
+                             f"measurement: {', '.join(MEASUREMENT_EFFECTS)})")
+        for k, v in ep.items():
+            key = f"{name}.{k}"
+            if name != "line_elasticity" and key not in params:
+                raise ValueError(f"effect '{name}' has no parameter '{k}'")
+            params[key] = float(v)
+        if name == "steady_wind":
+            params.setdefault("steady_wind.speed_ms", 4.0)
+            if "speed_ms" not in ep:
+                params["steady_wind.speed_ms"] = 4.0
+        elif name == "relative_motion_drag" and "cd_psi2" not in ep:
+            params["relative_motion_drag.cd_psi2"] = 2.0
+        elif name == "apparent_mass":
+            for f in raw["force"]:
+                if f.get("type") == "apparent_mass":
+                    f["enabled"] = True
+        elif name in ("actuator_lag", "control_line_friction"):
+            act = raw["actuator"]
+            act["enabled"] = True
+            act["lag" if name == "actuator_lag" else "play"] = True
+        elif name == "line_elasticity":
+            _insert_riser_slides(raw, float(ep.get("k_n_per_m", 8000.0)), float(ep.get("c_ns_per_m", 150.0)))
+    return raw
+
+
+def _insert_riser_slides(raw: dict, k: float, c: float) -> None:
+    """Riser plus line stretch: a slide joint along each riser below R1's riser
+    end, carrying the line triangle, with an axial spring-damper."""
+    params = raw["parameters"]
+    params["line_elasticity.k_n_per_m"] = k
+    params["line_elasticity.c_ns_per_m"] = c
+    bodies = raw["body"]
+    for side in ("l", "r"):
+        lines = next(b for b in bodies if b["name"] == f"lines_{side}")
+        riser = next(b for b in bodies if b["name"] == f"riser_{side}")
+        slide = dict(name=f"stretch_{side}", parent=riser["name"], joint="prismatic", axis=[0.0, 0.0, -1.0],
+                     origin=lines["origin"], mass=0.01, inertia=[1e-5, 1e-5, 1e-5])
+        bodies.insert(bodies.index(lines), slide)
+        lines["parent"] = slide["name"]
+        raw["force"].append(dict(type="joint_spring_damper", joints=[slide["name"]], stiffness="line_elasticity.k_n_per_m",
+                                 damping="line_elasticity.c_ns_per_m"))
+
+
+class Flight:
+    """ALEX in flight: build with effects and parameter overrides, trim, simulate."""
+
+    def __init__(self, description: SystemDescription, system: _core.System, effects, params: dict):
+        self.description = description
+        self.system = system
+        self.effects = list(effects)
+        self._overrides = dict(params)
+
+    @classmethod
+    def build(cls, effects=(), params: dict | None = None, rigid: bool = False, model_file=None) -> "Flight":
+        path = model_file or DATA_DIR / "alex.toml"
+        raw = tomllib.loads(open(path).read()) if not isinstance(path, dict) else path
+        desc = load_system(apply_process_effects(raw, effects), str(path))
+        params = dict(params or {})
+        for name in params:
+            desc.system.parameter_index(name)   # unknown names raise, naming them
+        system = desc.system
+        flight = cls(desc, system, effects, params)
+        if rigid:
+            flight.system = _core.lock_relative_motion(system, flight._design_trim_configuration())
+        return flight
+
+    # Parameters ---------------------------------------------------------
+    @property
+    def parameters(self) -> dict[str, float]:
+        return {n: float(v) for n, v in zip(self.system.parameter_names, self.parameter_vector())}
+
+    @property
+    def lateral_parameters(self) -> list[str]:
+        return list(self.description.groups["lateral"])
+
+    def parameter_vector(self, overrides: dict | None = None) -> np.ndarray:
+        p = np.array(self.system.parameter_values, dtype=float)
+        for name, value in {**self._overrides, **(overrides or {})}.items():
+            p[self.system.parameter_index(name)] = value
+        return p
+
+    @property
+    def is_rigid(self) -> bool:
+        return self.system.model.nv == 6
+
+    # Inputs -------------------------------------------------------------
+    def input_table(self, t, delta_l, delta_r, gusts=None) -> _core.InputTable:
+        t = np.asarray(t, float)
+        u = np.zeros((len(t), len(self.system.input_names)))
+        names = list(self.system.input_names)
+        u[:, names.index("delta_l")] = delta_l
+        u[:, names.index("delta_r")] = delta_r
+        if gusts is not None:
+            for k, g in enumerate(GUSTS):
+                u[:, names.index(g)] = gusts[:, k]
+        # Held beyond the end, so the integrator may step past the last output.
+        return _core.InputTable(names, np.append(t, t[-1] + 1e3), np.vstack([u, u[-1]]))
+
+    def gusts(self, t, trim: TrimState, seed: int) -> np.ndarray | None:
+        turb = next((e for e in self.effects if e["name"] == "turbulence"), None)
+        if turb is None:
+            return None
+        w20 = float(_effect_params(turb).get("w20_ms", 7.7))
+        altitude = self.parameters["h0_agl"] - float(trim.q[2])
+        dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.02
+        series = _core.turbulence_series(w20, altitude, trim.airspeed, dt, float(t[-1] - t[0]) + dt, int(seed))
+        return series[: len(t)]
+
+    # Trim ---------------------------------------------------------------
+    def _design_trim_configuration(self) -> np.ndarray:
+        return _core.neutral(self.system.model)
+
+    def trim(self, delta_l: float = 0.0, delta_r: float = 0.0, heading: float = 0.0,
+             position=(0.0, 0.0, 150.0), params: dict | None = None) -> TrimState:
+        """Steady glide for constant strokes: v' = 0 with the capsule's linear
+        velocity, attitude and the internal geometry free; position held."""
+        m = self.system.model
+        p = self.parameter_vector(params)
+        inputs = self.input_table([0.0, 1.0], [delta_l] * 2, [delta_r] * 2)
+        q0 = _core.neutral(m)
+        q0[:3] = position
+        v0 = np.zeros(m.nv)
+        v0[:3] = [9.6, 0.0, 4.8]
+        free_q = [i for i in range(m.nv) if i not in (0, 1, 2, 5)]   # root position and yaw held
+        st = _core.solve_steady_state(self.system, p, inputs, q0, v0, free_q, [0, 1, 2], 0.0, 1e-8, 200)
+        q = _rotate_heading(st["q"], heading - _heading(st["q"]))
+        return self._trim_report(q, st["v"], p, inputs, delta_l, delta_r)
+
+    def _trim_report(self, q, v, p, inputs, delta_l, delta_r) -> TrimState:
+        m = self.system.model
+        d = m.create_data()
+        _core.forward_kinematics(m, d, q, v)
+        R0, p0 = d.oMi[0]
+        v_world = R0 @ v[:3]
+        can = m.body_index("canopy")
+        cg = self.description.tree.site("canopy_cg").p
+        v_can = _core.point_velocity(d, can, cg)
+        names = list(self.system.parameter_names)
+        wind_speed, wind_from = p[names.index("steady_wind.speed_ms")], math.radians(p[names.index("steady_wind.from_deg")])
+        wind = -wind_speed * np.array([math.cos(wind_from), math.sin(wind_from), 0.0])
+        Rc, _ = d.oMi[can]
+        va = Rc.T @ (v_can - wind)
+        hs = float(np.hypot(*v_world[:2]))
+        rel = R0.T @ (_core.point_position(d, can, cg) - p0)
+        return TrimState(q=q, v=v, airspeed=float(np.linalg.norm(va)), horizontal_speed=hs, sink_rate=float(v_world[2]),
+                         glide_ratio=hs / float(v_world[2]), alpha=float(math.atan2(va[2], va[0])),
+                         relative_position=rel, delta_l=delta_l, delta_r=delta_r)
+
+    # Simulation ---------------------------------------------------------
+    def simulate(self, t, delta_l, delta_r, x0: TrimState | None = None, seed: int = 0, params: dict | None = None,
+                 **options) -> FlightTrajectory:
+        """Fly the commanded strokes from a trim (default: trim at the first strokes)."""
+        t = np.asarray(t, float)
+        delta_l = np.broadcast_to(np.asarray(delta_l, float), t.shape)
+        delta_r = np.broadcast_to(np.asarray(delta_r, float), t.shape)
+        if x0 is None:
+            x0 = self.trim(float(delta_l[0]), float(delta_r[0]), params=params)
+        p = self.parameter_vector(params)
+        inputs = self.input_table(t, delta_l, delta_r, self.gusts(t, x0, seed))
+        q0 = x0.q if not self.is_rigid else _core.locked_configuration(self.description.system, self.system, x0.q)
+        v0 = x0.v if not self.is_rigid else np.concatenate([x0.v[:6]])
+        opt = _core.SimulationOptions()
+        for k, val in options.items():
+            if not hasattr(opt, k):
+                raise ValueError(f"unknown simulation option '{k}'")
+            setattr(opt, k, val)
+        r = _core.simulate_dae(self.system, p, inputs, q0, v0, t, opt)
+        return FlightTrajectory(r["t"], r["q"], r["v"], r["vdot"], r["z"], inputs, r["stats"])
+
+
+def _heading(q) -> float:
+    x, y, z, w = q[3:7]
+    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+def _rotate_heading(q, dpsi: float) -> np.ndarray:
+    """The whole system turned about the world vertical through the capsule CG."""
+    q = np.array(q, float)
+    c, s = math.cos(dpsi / 2), math.sin(dpsi / 2)
+    x, y, z, w = q[3:7]
+    # (0, 0, s, c) * (x, y, z, w): rotation about world z applied first in the world frame.
+    q[3:7] = [c * x - s * y, c * y + s * x, c * z + s * w, c * w - s * z]
+    return q
