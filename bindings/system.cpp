@@ -4,7 +4,6 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
-#include <nanobind/stl/map.h>
 
 #include "alexcore/aerodynamics.hpp"
 #include "alexcore/algorithms.hpp"
@@ -167,9 +166,10 @@ void bind_system(nb::module_& m) {
         auto e = std::make_shared<ParafoilAerodynamics>();
         e->name = name; e->canopy = canopy; e->canopy_cg = cg; e->canopy_axes = axes; e->capsule = capsule;
         e->delta_l = s.input_index(dl); e->delta_r = s.input_index(dr); e->isa = isa;
-        for (const std::string& key : ParafoilAerodynamics::parameter_names()) {
-          if (!coeffs.contains(key.c_str())) throw ModelError("force '" + name + "': no value or parameter for '" + key + "'");
-          e->c[key] = param_ref(s, coeffs[key.c_str()]);
+        const auto& keys = ParafoilAerodynamics::parameter_names();
+        for (size_t k = 0; k < keys.size(); ++k) {
+          if (!coeffs.contains(keys[k].c_str())) throw ModelError("force '" + name + "': no value or parameter for '" + keys[k] + "'");
+          e->coef[k] = param_ref(s, coeffs[keys[k].c_str()]);
         }
         e->wind.speed = param_ref(s, wind_speed);
         e->wind.from_deg = param_ref(s, wind_from);

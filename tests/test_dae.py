@@ -7,6 +7,8 @@ import alexcore as ac
 from alexcore.modes import modes, suspended_equilibrium
 
 ZERO_DAMPING = dict(damp_harness=0.0, damp_riser=0.0, damp_lines=0.0, damp_canopy_hinge=0.0)
+# The mechanism alone: every aerodynamic contribution switched off.
+NO_AERO = ac.alex_system().parameter_sets["mechanism"]
 
 
 def inputs_zero(system, t_end=1000.0):
@@ -53,7 +55,7 @@ def test_free_fall_and_drift_over_120s():
     follows g t^2 / 2 exactly; the loop closures hold below 1e-8 m."""
     desc = ac.alex_system()
     t = np.arange(0.0, 120.0 + 1e-9, 0.02)
-    r = desc.simulate(t)
+    r = desc.simulate(t, params=NO_AERO)
     assert r.stats["max_drift_m"] < 1e-8 and r.stats["max_drift_rad"] < 1e-8
     m, d = desc.model, desc.model.create_data()
     com_z = []
@@ -69,7 +71,7 @@ def test_conservative_case_conserves_energy():
     """Suspended, undamped, no control-line preload: kinetic + gravity + spring
     energy stays constant to the integrator tolerance."""
     desc = held_alex()
-    params = ZERO_DAMPING | dict(F0_ctrl=0.0, stiff_riser_x=0.0)
+    params = NO_AERO | ZERO_DAMPING | dict(F0_ctrl=0.0, stiff_riser_x=0.0)
     q0 = displaced(desc)
     r = desc.simulate(np.arange(0.0, 20.0 + 1e-9, 0.05), q0=q0, params=params, rtol=1e-8, atol_q=1e-10, atol_v=1e-8)
     m, d, p = desc.model, desc.model.create_data(), desc.parameter_vector(params)
@@ -83,8 +85,8 @@ def test_conservative_case_conserves_energy():
 
 def test_damping_dissipates():
     desc = held_alex()
-    r = desc.simulate(np.arange(0.0, 20.0 + 1e-9, 0.1), q0=displaced(desc))
-    m, d, p = desc.model, desc.model.create_data(), desc.parameter_vector()
+    r = desc.simulate(np.arange(0.0, 20.0 + 1e-9, 0.1), q0=displaced(desc), params=NO_AERO)
+    m, d, p = desc.model, desc.model.create_data(), desc.parameter_vector(NO_AERO)
     E = [ac.kinetic_energy(m, d, q, v) + ac.potential_energy(m, d, q)
          + ac._core.potential_of_forces(desc.system, d, 0.0, q, v, np.zeros(2), p) for q, v in zip(r.q, r.v)]
     assert np.all(np.diff(E) < 1e-6)
@@ -97,10 +99,10 @@ def mujoco_runs():
     desc = held_alex()
     q0 = displaced(desc)
     t = np.arange(0.0, 10.0 + 1e-9, 0.02)
-    ours = desc.simulate(t, q0=q0)
+    ours = desc.simulate(t, q0=q0, params=NO_AERO)
     runs = {}
     for dt, solref in [(0.0005, "0.002 1"), (0.00025, "0.001 1")]:
-        xml, ctrl = system_to_mjcf(desc, timestep=dt, solref=solref)
+        xml, ctrl = system_to_mjcf(desc, params=NO_AERO, timestep=dt, solref=solref)
         mm = mujoco.MjModel.from_xml_string(xml)
         md = mujoco.MjData(mm)
         md.qpos[:] = qpos_from_q(desc.model, q0)
@@ -136,7 +138,7 @@ def test_user_defined_constraint_matches_builtin():
     ref = held_alex()
     q0 = displaced(ref)
     t = np.arange(0.0, 2.0 + 1e-9, 0.1)
-    r_ref = ref.simulate(t, q0=q0)
+    r_ref = ref.simulate(t, q0=q0, params=NO_AERO)
     raw = dict(ref.tree.raw)
     raw["constraint"] = [c for c in raw["constraint"] if c["name"] != "slider"]
     user = ac.load_system(raw)
@@ -159,7 +161,7 @@ def test_user_defined_constraint_matches_builtin():
         return (e @ (ac.point_jacobian(m, d, bl, sl.p) - ac.point_jacobian(m, d, br, sr.p)))[None, :]
 
     user.system.add_user_constraint("slider_user", 1, g, G)
-    r = user.simulate(t, q0=q0)
+    r = user.simulate(t, q0=q0, params=NO_AERO)
     assert np.abs(r.q - r_ref.q).max() < 1e-5
 
 
@@ -212,19 +214,19 @@ def test_rigid_switch_locks_relative_motion():
     rigid = desc.rigid()
     assert rigid.model.nv == 6 and rigid.n_constraint_rows == 0
     t = np.arange(0.0, 5.0 + 1e-9, 0.05)
-    r = desc.simulate(t, system=rigid, q0=ac.neutral(rigid.model))
+    r = desc.simulate(t, system=rigid, q0=ac.neutral(rigid.model), params=NO_AERO)
     assert np.allclose(r.q[:, 2], 0.5 * 9.81 * t**2, rtol=1e-6, atol=1e-6)   # one rigid body in free fall
     assert abs(rigid.model.total_mass - desc.model.total_mass) < 1e-12
 
 
 def test_suspended_equilibrium_and_modes():
     desc = ac.alex_system()
-    held, st = suspended_equilibrium(desc)
+    held, st = suspended_equilibrium(desc, NO_AERO)
     assert st["residual"] < 1e-8
     # At rest: simulating from it does not move.
-    r = held.simulate([0.0, 5.0], q0=st["q"])
+    r = held.simulate([0.0, 5.0], q0=st["q"], params=NO_AERO)
     assert np.abs(r.v[-1]).max() < 1e-6
-    ms = modes(held, st["q"])
+    ms = modes(held, st["q"], params=NO_AERO)
     assert len(ms) == desc.model.nv - desc.system.n_constraint_rows - 6   # 6 dof welded away
     labels = [m["label"] for m in ms]
     assert labels[0] == "relative yaw (twist)" and 0.2 < ms[0]["freq_hz"] < 0.4   # paper: ~0.3 Hz
@@ -236,15 +238,15 @@ def test_linear_twist_frequency_matches_the_nonlinear_simulation():
     """Independent check of the linearisation: the free response of the DAE
     oscillates at the linear twist frequency."""
     desc = ac.alex_system()
-    held, st = suspended_equilibrium(desc)
-    twist_mode = modes(held, st["q"])[0]
+    held, st = suspended_equilibrium(desc, NO_AERO)
+    twist_mode = modes(held, st["q"], params=NO_AERO)[0]
     m = held.model
     dv = np.zeros(m.nv)
     dv[m.body(m.body_index("lines_l"))["idx_v"] + 2] = 0.02
     q0 = ac._core.consistent_state(held.system, held.parameter_vector(), inputs_zero(held.system), 0.0,
                                    ac.integrate(m, st["q"], dv), np.zeros(m.nv))["q"]
     t = np.arange(0.0, 60.0, 0.02)
-    r = held.simulate(t, q0=q0)
+    r = held.simulate(t, q0=q0, params=NO_AERO)
     tw = np.array([twist(held, q) for q in r.q])
     tw -= tw.mean()
     zero_up = np.where((tw[:-1] < 0) & (tw[1:] >= 0))[0]

@@ -48,11 +48,11 @@ ParafoilAerodynamics::AirData ParafoilAerodynamics::air_data(const Model&, const
   a.V = std::max(va.norm(), 1e-6);
   a.alpha = std::atan2(va.z(), va.x());
   a.beta = std::asin(std::clamp(va.y() / a.V, -1.0, 1.0));
-  const double altitude = get("h0_agl", p) - d.oMi[canopy].act_point(canopy_cg).z();
-  a.rho = isa ? isa_density(altitude) : get("rho", p);
+  const double altitude = get(h0_agl, p) - d.oMi[canopy].act_point(canopy_cg).z();
+  a.rho = isa ? isa_density(altitude) : get(rho, p);
   a.qbar = 0.5 * a.rho * a.V * a.V;
   a.rates = canopy_axes.transpose() * d.v[canopy].tail<3>();
-  const double dmax = get("delta_max", p);
+  const double dmax = get(delta_max, p);
   const double dl = x.u[delta_l], dr = x.u[delta_r];
   a.delta_s = std::clamp((dl + dr) / (2.0 * dmax), 0.0, 1.0);
   a.delta_a = std::clamp((dr - dl) / dmax, -1.0, 1.0);
@@ -64,39 +64,39 @@ void ParafoilAerodynamics::apply(const Model& model, const ForceContext& x, std:
   const Data& d = x.data;
   const VectorX& p = x.p;
   const AirData a = air_data(model, x);
-  const double S = get("S", p), b = get("b", p), cc = get("c", p);
-  const double ph = a.rates.x() * b / (2.0 * a.V), qh = a.rates.y() * cc / (2.0 * a.V),
-               rh = a.rates.z() * b / (2.0 * a.V);
+  const double area = get(Coef::S, p), span = get(Coef::b, p), chord = get(Coef::c, p);
+  const double ph = a.rates.x() * span / (2.0 * a.V), qh = a.rates.y() * chord / (2.0 * a.V),
+               rh = a.rates.z() * span / (2.0 * a.V);
   const Matrix3 Rc = d.oMi[canopy].R * canopy_axes;
   const Matrix3 R_rel = d.oMi[capsule].R.transpose() * Rc;
   const double psi_rel = std::atan2(R_rel(1, 0), R_rel(0, 0));
 
-  const double CL = get("CL0", p) + get("CLa", p) * a.alpha + get("CLds", p) * a.delta_s;
-  const double CD = get("CD0", p) + get("K_ind", p) * CL * CL + get("CDds", p) * a.delta_s +
-                    get("cd_psi2", p) * psi_rel * psi_rel;
-  const double CY = get("CYb", p) * a.beta;
-  const double Cl = get("Clb", p) * a.beta + get("Clp", p) * ph + get("Clr", p) * rh + get("Clda", p) * a.delta_a;
-  const double Cm = get("Cm0", p) + get("Cma", p) * a.alpha + get("Cmq", p) * qh + get("Cmds", p) * a.delta_s;
-  const double Cn = get("Cnb", p) * a.beta + get("Cnp", p) * ph + get("Cnr", p) * rh + get("Cnda", p) * a.delta_a;
+  const double CL = get(CL0, p) + get(CLa, p) * a.alpha + get(CLds, p) * a.delta_s;
+  const double CD = get(CD0, p) + get(K_ind, p) * CL * CL + get(CDds, p) * a.delta_s +
+                    get(cd_psi2, p) * psi_rel * psi_rel;
+  const double CY = get(CYb, p) * a.beta;
+  const double Cl = get(Clb, p) * a.beta + get(Clp, p) * ph + get(Clr, p) * rh + get(Clda, p) * a.delta_a;
+  const double Cm = get(Cm0, p) + get(Cma, p) * a.alpha + get(Cmq, p) * qh + get(Cmds, p) * a.delta_s;
+  const double Cn = get(Cnb, p) * a.beta + get(Cnp, p) * ph + get(Cnr, p) * rh + get(Cnda, p) * a.delta_a;
 
   // Lift is normal to the airspeed in the canopy x-z plane, drag along -airspeed.
   const Vector3& va = a.va;
   const Vector3 e_v = va / a.V;
   const double uw = std::hypot(va.x(), va.z());
   const Vector3 e_l = uw > 1e-9 ? Vector3(va.z() / uw, 0.0, -va.x() / uw) : Vector3(0, 0, -1);
-  const double qS = a.qbar * S;
-  const Vector3 F = qS * (get("sw_lift", p) * CL * e_l - get("sw_drag", p) * CD * e_v +
-                          get("sw_side_force", p) * CY * Vector3::UnitY());
-  const Vector3 M = qS * Vector3(get("sw_roll_moment", p) * b * Cl, get("sw_pitch_moment", p) * cc * Cm,
-                                 get("sw_yaw_moment", p) * b * Cn);
+  const double qS = a.qbar * area;
+  const Vector3 F = qS * (get(sw_lift, p) * CL * e_l - get(sw_drag, p) * CD * e_v +
+                          get(sw_side_force, p) * CY * Vector3::UnitY());
+  const Vector3 M = qS * Vector3(get(sw_roll_moment, p) * span * Cl, get(sw_pitch_moment, p) * chord * Cm,
+                                 get(sw_yaw_moment, p) * span * Cn);
   add_point_force(d, canopy, canopy_cg, Rc * F, fext);
   add_moment(d, canopy, Rc * M, fext);
 
   // Capsule: drag at its CG (the body origin) and rotational damping.
   const Vector3 vc = point_velocity(d, capsule, Vector3::Zero()) - a.wind;
   add_point_force(d, capsule, Vector3::Zero(),
-                  -get("sw_capsule_drag", p) * 0.5 * a.rho * get("CdS_load", p) * vc.norm() * vc, fext);
-  fext[capsule].tail<3>() -= get("c_rot_load", p) * d.v[capsule].tail<3>();
+                  -get(sw_capsule_drag, p) * 0.5 * a.rho * get(CdS_load, p) * vc.norm() * vc, fext);
+  fext[capsule].tail<3>() -= get(c_rot_load, p) * d.v[capsule].tail<3>();
 }
 
 Vector6 ApparentMass::coefficients(double rho, double b, double c, double as, double ts) {

@@ -42,7 +42,7 @@ bool dae_residual(DaeWorkspace& ws, double t, const double* y, const double* yp,
   effective_inputs(ws.sys, ws.inputs, ws.p, t, z, ws.u);
   forward_kinematics(model, ws.data, ws.q, ws.v);
   apply_forces(ws.sys, ws.data, t, ws.q, ws.v, ws.u, ws.p, ws.fext, ws.tau_f, z);
-  const VectorX& tau = rnea(model, ws.data, ws.q, ws.v, ws.vd, &ws.fext);
+  const VectorX& tau = rnea_from_kinematics(model, ws.data, ws.q, ws.v, ws.vd, &ws.fext);
   if (L.nz > 0) {  // filters may use the accelerations now in data
     aux_rates(ws.sys, ws.inputs, ws.data, t, ws.q, ws.v, ws.u, ws.p, z, ws.zdot.data());
     res.segment(L.iz(), L.nz) = Eigen::Map<const VectorX>(yp + L.iz(), L.nz) - ws.zdot;

@@ -23,14 +23,7 @@ void forward_kinematics(const Model& model, Data& data, const VectorX& q, const 
 
 void forward_kinematics(const Model& model, Data& data, const VectorX& q, const VectorX& v,
                         const VectorX& a) {
-  forward_kinematics(model, data, q, v);
-  for (int i = 0; i < model.nbodies(); ++i) {
-    const Joint& j = model.joints[i];
-    const Motion vJ = data.S[i] * v.segment(j.idx_v, j.nv);
-    data.cJ[i] = joint_bias(j, q, v);
-    data.a[i] = data.S[i] * a.segment(j.idx_v, j.nv) + data.cJ[i] + cross_motion(data.v[i], vJ);
-    if (j.parent >= 0) data.a[i] += data.liMi[i].act_inv_motion(data.a[j.parent]);
-  }
+  rnea(model, data, q, v, a);  // its forward pass is this one; the forces it adds are not read here
 }
 
 }  // namespace alexcore

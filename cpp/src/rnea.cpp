@@ -4,7 +4,19 @@ namespace alexcore {
 
 const VectorX& rnea(const Model& model, Data& data, const VectorX& q, const VectorX& v,
                     const VectorX& a, const std::vector<Force>* fext) {
-  forward_kinematics(model, data, q, v, a);
+  forward_kinematics(model, data, q, v);
+  return rnea_from_kinematics(model, data, q, v, a, fext);
+}
+
+const VectorX& rnea_from_kinematics(const Model& model, Data& data, const VectorX& q, const VectorX& v,
+                                    const VectorX& a, const std::vector<Force>* fext) {
+  for (int i = 0; i < model.nbodies(); ++i) {
+    const Joint& j = model.joints[i];
+    const Motion vJ = data.S[i] * v.segment(j.idx_v, j.nv);
+    data.cJ[i] = joint_bias(j, q, v);
+    data.a[i] = data.S[i] * a.segment(j.idx_v, j.nv) + data.cJ[i] + cross_motion(data.v[i], vJ);
+    if (j.parent >= 0) data.a[i] += data.liMi[i].act_inv_motion(data.a[j.parent]);
+  }
   Motion g_world = Motion::Zero();
   g_world.head<3>() = -model.gravity;  // gravity as an upward acceleration of the base
   for (int i = 0; i < model.nbodies(); ++i) {

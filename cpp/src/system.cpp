@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <sstream>
 
 #include "alexcore/algorithms.hpp"
@@ -47,11 +48,7 @@ void InputTable::eval(double time, VectorX& out) const {
   out.resize(u.cols());
   if (time <= t[0]) { out = u.row(0).transpose(); return; }
   if (time >= t[n - 1]) { out = u.row(n - 1).transpose(); return; }
-  // Uniform tables are the rule (records): guess the interval, then correct.
-  int i = static_cast<int>((time - t[0]) / (t[n - 1] - t[0]) * (n - 1));
-  i = std::clamp(i, 0, n - 2);
-  while (i > 0 && t[i] > time) --i;
-  while (i < n - 2 && t[i + 1] < time) ++i;
+  const int i = static_cast<int>(std::upper_bound(t.data(), t.data() + n, time) - t.data()) - 1;
   const double s = (time - t[i]) / (t[i + 1] - t[i]);
   out = ((1.0 - s) * u.row(i) + s * u.row(i + 1)).transpose();
 }

@@ -64,6 +64,8 @@ def system_to_mjcf(desc: SystemDescription, path=None, params: dict | None = Non
                 ctrl[len(actuators)] = -max(0.0, value(e["F0"]) + value(e["k"]) * delta)
                 actuators.append(f'<general name={quoteattr(n)} tendon={quoteattr(n)} gainprm="1" '
                                  f'ctrllimited="false"/>')
+        elif kind in ("parafoil_aero", "apparent_mass"):
+            continue   # aerodynamics has no MJCF form: MuJoCo runs the mechanism
         elif kind == "weld":
             target = "" if e["body_b"] < 0 else f' body2={quoteattr(body(e["body_b"]))}'
             equalities.append(f'<weld name={quoteattr(n)} body1={quoteattr(body(e["body_a"]))}{target} solref="{solref}"/>')

@@ -28,6 +28,7 @@ class SystemDescription:
     system: _core.System
     elements: list[dict] = field(default_factory=list)   # resolved constraints and forces, in order
     groups: dict[str, list[str]] = field(default_factory=dict)  # named parameter groups (e.g. the lateral 13)
+    parameter_sets: dict[str, dict] = field(default_factory=dict)  # named overrides (e.g. "mechanism")
 
     def add(self, element: dict, where: str = "") -> None:
         """Adds a resolved constraint or force element (dict as load_system makes them)."""
@@ -225,6 +226,11 @@ def load_system(path_or_dict=None, source: str | None = None) -> SystemDescripti
         except ValueError as e:
             raise ModelFileError(f"{src}: actuator: {e}") from None
     desc.groups = {k: list(v) for k, v in raw.get("groups", {}).items()}
+    desc.parameter_sets = {k: dict(v) for k, v in raw.get("parameter_sets", {}).items()}
+    for sname, values in desc.parameter_sets.items():
+        for n in values:
+            if n not in params:
+                raise ModelFileError(f"{src}: parameter_sets.{sname} names unknown parameter '{n}'")
     for gname, names in desc.groups.items():
         for n in names:
             if n not in params:

@@ -1,7 +1,7 @@
 // Parafoil-load aerodynamics (reference sheet section 3) as force elements.
 #pragma once
 
-#include <map>
+#include <array>
 
 #include "alexcore/system.hpp"
 
@@ -31,7 +31,11 @@ class ParafoilAerodynamics : public ForceElement {
   int delta_l = 0, delta_r = 1;                   // effective stroke inputs
   WindModel wind;
   bool isa = false;                               // else constant density `rho`
-  std::map<std::string, ParamRef> c;              // coefficients and constants by name
+  // Coefficients and constants, in the order of parameter_names().
+  enum Coef { S, b, c, rho, h0_agl, CL0, CLa, CLds, CD0, K_ind, CDds, CYb, Clb, Clp, Clr, Clda, Cm0, Cma, Cmq,
+              Cmds, Cnb, Cnp, Cnr, Cnda, CdS_load, c_rot_load, delta_max, cd_psi2, sw_side_force, sw_roll_moment,
+              sw_pitch_moment, sw_yaw_moment, sw_capsule_drag, sw_lift, sw_drag, n_coef };
+  std::array<ParamRef, n_coef> coef;
 
   static const std::vector<std::string>& parameter_names();
   void apply(const Model&, const ForceContext&, std::vector<Force>&, VectorX&) const override;
@@ -45,7 +49,7 @@ class ParafoilAerodynamics : public ForceElement {
   AirData air_data(const Model&, const ForceContext&) const;
 
  private:
-  double get(const char* name, const VectorX& p) const { return c.at(name)(p); }
+  double get(Coef k, const VectorX& p) const { return coef[k](p); }
 };
 
 // Lissaman-Brown apparent masses and inertias of the canopy, acting on the

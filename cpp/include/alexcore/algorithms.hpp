@@ -47,6 +47,9 @@ void point_jacobian(const Model& model, const Data& data, int body, const Vector
 // rnea.cpp: tau = M(q) a + h(q, v) - sum J^T fext, fext per body in the body frame.
 const VectorX& rnea(const Model& model, Data& data, const VectorX& q, const VectorX& v,
                     const VectorX& a, const std::vector<Force>* fext = nullptr);
+// The same, after forward_kinematics(q, v) is in data (the DAE residual has it already).
+const VectorX& rnea_from_kinematics(const Model& model, Data& data, const VectorX& q, const VectorX& v,
+                                    const VectorX& a, const std::vector<Force>* fext = nullptr);
 const VectorX& nonlinear_effects(const Model& model, Data& data, const VectorX& q,
                                  const VectorX& v);
 // crba.cpp: joint-space mass matrix, both triangles filled.

@@ -15,8 +15,9 @@ def run(args):
     from ..modes import modes, suspended_equilibrium
     from ..system import load_system
     desc = load_system(args.model)
-    held, st = suspended_equilibrium(desc)
-    result = modes(held, st["q"])
+    mechanism = desc.parameter_sets.get("mechanism", {})
+    held, st = suspended_equilibrium(desc, mechanism)
+    result = modes(held, st["q"], params=mechanism)
     print(f"{'f [Hz]':>8} {'damping':>8}  label   (suspended: canopy held, gravity, no aerodynamics)")
     for mo in result:
         print(f"{mo['freq_hz']:8.3f} {mo['damping']:8.3f}  {mo['label']}")

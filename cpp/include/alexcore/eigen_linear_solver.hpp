@@ -1,0 +1,14 @@
+// A SUNDIALS dense direct linear solver backed by Eigen's partial-pivoting
+// LU: SUNDIALS' own dense LU is an unvectorised loop, and for the ALEX DAE
+// (about 60 unknowns) its factorisation and back-substitution took half the
+// integration time.
+#pragma once
+
+#include <sundials/sundials_context.h>
+#include <sundials/sundials_linearsolver.h>
+
+namespace alexcore {
+
+SUNLinearSolver eigen_dense_linear_solver(SUNContext ctx, int n);
+
+}  // namespace alexcore
