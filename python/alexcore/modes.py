@@ -70,9 +70,10 @@ def modes(desc: SystemDescription, q, v=None, params=None, inputs=None, t: float
         dq = N @ vec[:nd]
         dq = dq / (np.max(np.abs(dq)) or 1.0)
         shape = J @ dq
+        label = _label(shape, lines_length)
         out.append(dict(freq_hz=float(abs(lam.imag) / (2 * np.pi)), damping=float(-lam.real / abs(lam)),
                         eigenvalue=[float(lam.real), float(lam.imag)],
-                        label=_label(shape, lines_length),
+                        label=label if abs(lam.imag) > 1e-9 else f"aperiodic ({label})",
                         shape={k: float(abs(s)) for k, s in zip(
                             ["x_rel_m", "y_rel_m", "z_rel_m", "roll_rel_rad", "pitch_rel_rad", "yaw_rel_rad",
                              "capsule_roll_rad", "capsule_pitch_rad"], shape)}))
@@ -92,3 +93,10 @@ def suspended_equilibrium(desc: SystemDescription, params=None):
                               np.zeros((2, len(held.system.input_names))))
     st = _core.solve_steady_state(held.system, p, inputs, _core.neutral(held.model), np.zeros(held.model.nv), tol=1e-9)
     return held, st
+
+
+def trim_modes(flight, delta_l: float = 0.0, delta_r: float = 0.0) -> list[dict]:
+    """Modes of the flying system about its glide trim (aerodynamics included)."""
+    trim = flight.trim(delta_l, delta_r)
+    return modes(flight.description, trim.q, trim.v, params=flight.parameter_vector(),
+                 inputs=flight.input_table([0.0, 1.0], [delta_l] * 2, [delta_r] * 2), system=flight.system)

@@ -1,24 +1,32 @@
-"""alexcore modes: natural modes of the ALEX mechanism."""
+"""alexcore modes: natural modes of ALEX, in glide trim or suspended."""
 import json
 import sys
 
 
 def add_parser(sub):
-    p = sub.add_parser("modes", help="natural modes (frequency, damping, label) about an equilibrium")
+    p = sub.add_parser("modes", help="natural modes (frequency, damping, label) about trim or a suspended equilibrium")
     p.add_argument("--model", help="model file (TOML); default: the built-in ALEX model")
+    p.add_argument("--condition", choices=["trim", "suspended"], default="trim",
+                   help="trim: steady glide with aerodynamics (default); suspended: canopy held, gravity only")
     p.add_argument("--json", metavar="FILE", help="write the modes as JSON [{freq_hz, damping, label, ...}]")
     p.set_defaults(func=run)
 
 
 def run(args):
     from ..atomic import atomic_outputs
-    from ..modes import modes, suspended_equilibrium
+    from ..flight import Flight
+    from ..modes import modes, suspended_equilibrium, trim_modes
     from ..system import load_system
-    desc = load_system(args.model)
-    mechanism = desc.parameter_sets.get("mechanism", {})
-    held, st = suspended_equilibrium(desc, mechanism)
-    result = modes(held, st["q"], params=mechanism)
-    print(f"{'f [Hz]':>8} {'damping':>8}  label   (suspended: canopy held, gravity, no aerodynamics)")
+    if args.condition == "trim":
+        result = trim_modes(Flight.build(model_file=args.model))
+        title = "glide trim, aerodynamics on"
+    else:
+        desc = load_system(args.model)
+        mechanism = desc.parameter_sets.get("mechanism", {})
+        held, st = suspended_equilibrium(desc, mechanism)
+        result = modes(held, st["q"], params=mechanism)
+        title = "suspended: canopy held, gravity, no aerodynamics"
+    print(f"{'f [Hz]':>8} {'damping':>8}  label   ({title})")
     for mo in result:
         print(f"{mo['freq_hz']:8.3f} {mo['damping']:8.3f}  {mo['label']}")
     if args.json:
