@@ -146,7 +146,12 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
   check_flag(IDASetId(ida.mem, ida.id), "IDASetId");
   check_flag(IDASetSuppressAlg(ida.mem, SUNTRUE), "IDASetSuppressAlg");
   check_flag(IDASetMaxNumSteps(ida.mem, opt.max_steps), "IDASetMaxNumSteps");
-  if (opt.max_step > 0) check_flag(IDASetMaxStep(ida.mem, opt.max_step), "IDASetMaxStep");
+  // From a steady state the integrator would grow its step past input
+  // changes it has not seen yet: never step further than the input table's spacing.
+  double max_step = opt.max_step;
+  if (max_step <= 0 && inputs.t.size() > 2)
+    max_step = (inputs.t.tail(inputs.t.size() - 1) - inputs.t.head(inputs.t.size() - 1)).minCoeff();
+  if (max_step > 0) check_flag(IDASetMaxStep(ida.mem, max_step), "IDASetMaxStep");
   check_flag(IDASetStopTime(ida.mem, t_out[t_out.size() - 1]), "IDASetStopTime");
   // Measured on ALEX: more Newton iterations and fewer Jacobian updates per
   // change of the step size cut the residual evaluations by a third.

@@ -24,7 +24,7 @@ struct SimulationOptions {
   double rtol = 1e-6;
   double atol_q = 1e-8;   // positions [m], angles [rad], quaternions
   double atol_v = 1e-6;   // velocities
-  double max_step = 0.0;  // 0: no limit
+  double max_step = 0.0;  // 0: the input table's smallest spacing (so no input change is stepped over)
   long max_steps = 2'000'000;  // over the whole run
   double max_wall_s = 0.0;     // 0: no limit; else the run ends with SimulationError
 };
