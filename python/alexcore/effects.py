@@ -1,0 +1,132 @@
+"""The effect library: candidate unmodelled effects (reference sheet section 5) as data.
+
+data/effects.toml lists each effect's side (process: acts inside the flight dynamics; measurement:
+acts on the sensors), its parameters with defaults, units, plausible ranges and hard bounds, and a
+one-line model. :func:`parse_effects` reads the command-line form ``ID:param=value,param=value``;
+the simulator (alexcore.flight, alexcore.sensors) implements the models. See docs/effects.md.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+import warnings
+from dataclasses import dataclass, field
+
+from .records import DATA_DIR
+
+LIBRARY: dict[str, dict] = tomllib.loads((DATA_DIR / "effects.toml").read_text())
+SIDES = ("process", "measurement")
+
+
+class EffectError(ValueError):
+    """An effect specification that cannot be used; the message names the effect and parameter."""
+
+
+class EffectRangeWarning(UserWarning):
+    """A parameter value outside the effect's plausible range (allowed, but probably a mistake)."""
+
+
+@dataclass(frozen=True)
+class Effect:
+    """One effect switched on, with all its parameters (defaults filled in by :func:`make_effect`)."""
+    name: str
+    params: dict = field(default_factory=dict)
+
+    @property
+    def side(self) -> str:
+        return LIBRARY[self.name]["side"]
+
+    def to_dict(self) -> dict:
+        """The form of the truth files and of Flight.build: {"name", "params", "side"}."""
+        return {"name": self.name, "params": dict(self.params), "side": self.side}
+
+
+def effect_library() -> dict[str, dict]:
+    """The registry: effect id -> {side, model, params: {name: {default, unit, range, valid, about}}}."""
+    return {name: {**spec, "params": {k: dict(v) for k, v in spec["params"].items()}} for name, spec in LIBRARY.items()}
+
+
+def _check_value(effect: str, key: str, value: float, spec: dict) -> None:
+    lo, hi = spec["valid"]
+    if not (math.isfinite(value) and lo <= value <= hi):
+        raise EffectError(f"effect '{effect}': parameter '{key}' = {value!r} {spec['unit']} is outside the "
+                          f"valid bounds [{lo:g}, {hi:g}]")
+    r_lo, r_hi = spec["range"]
+    size = abs(value) if spec.get("magnitude") else value
+    if not r_lo <= size <= r_hi:
+        what = "|value|" if spec.get("magnitude") else "value"
+        warnings.warn(f"effect '{effect}': parameter '{key}' = {value:g} {spec['unit']} lies outside the plausible "
+                      f"range ({what} in [{r_lo:g}, {r_hi:g}])", EffectRangeWarning, stacklevel=3)
+
+
+def make_effect(name: str, params: dict | None = None) -> Effect:
+    """An Effect with its parameters checked and the missing ones set to their defaults."""
+    if name not in LIBRARY:
+        raise EffectError(f"unknown effect '{name}' (known: {', '.join(LIBRARY)})")
+    specs = LIBRARY[name]["params"]
+    params = dict(params or {})
+    unknown = [k for k in params if k not in specs]
+    if unknown:
+        raise EffectError(f"effect '{name}': unknown parameter(s) {', '.join(map(repr, unknown))} "
+                          f"(known: {', '.join(specs)})")
+    full = {}
+    for key, spec in specs.items():
+        value = params.get(key, spec["default"])
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise EffectError(f"effect '{name}': parameter '{key}' must be a number ({spec['unit']}), got {value!r}")
+        _check_value(name, key, float(value), spec)
+        full[key] = float(value)
+    return Effect(name, full)
+
+
+def parse_effect(text: str) -> Effect:
+    """One ``ID`` or ``ID:param=value,param=value`` (the --effects flag)."""
+    name, _, rest = text.strip().partition(":")
+    name = name.strip()
+    if not name:
+        raise EffectError(f"--effects {text!r}: no effect id (form: ID or ID:param=value,param=value)")
+    params = {}
+    for item in filter(None, (s.strip() for s in rest.split(","))):
+        key, eq, value = item.partition("=")
+        key = key.strip()
+        if not eq or not key:
+            raise EffectError(f"--effects {text!r}: '{item}' is not param=value")
+        if key in params:
+            raise EffectError(f"--effects {text!r}: parameter '{key}' given twice")
+        try:
+            params[key] = float(value)
+        except ValueError:
+            raise EffectError(f"--effects {text!r}: effect '{name}': parameter '{key}' = {value.strip()!r} "
+                              f"is not a number") from None
+    return make_effect(name, params)
+
+
+def parse_effects(spec) -> list[Effect]:
+    """Effects from the command line: a string or a list of strings (the flag repeated), each
+    ``ID`` (defaults) or ``ID:param=value,...``; Effect objects and {"name", "params"} dicts pass
+    through checked. An effect may appear once."""
+    if spec is None:
+        return []
+    items = [spec] if isinstance(spec, (str, Effect, dict)) else list(spec)
+    out: list[Effect] = []
+    for item in items:
+        if isinstance(item, Effect):
+            e = make_effect(item.name, item.params)
+        elif isinstance(item, dict):
+            e = make_effect(item.get("name"), item.get("params"))
+        else:
+            e = parse_effect(str(item))
+        if any(o.name == e.name for o in out):
+            raise EffectError(f"effect '{e.name}' given more than once")
+        out.append(e)
+    return out
+
+
+def process_effects(effects) -> list[Effect]:
+    """The effects that act inside the flight dynamics (Flight.build's)."""
+    return [e for e in parse_effects(effects) if e.side == "process"]
+
+
+def measurement_effects(effects) -> list[Effect]:
+    """The effects that act on the sensors (sensor_table's)."""
+    return [e for e in parse_effects(effects) if e.side == "measurement"]

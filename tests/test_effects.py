@@ -1,0 +1,114 @@
+"""The effect library: registry against the reference sheet and the dev truth files, the
+--effects parser's errors and warnings, the process/measurement split."""
+import json
+import re
+import warnings
+
+import pytest
+
+from alexcore.effects import (SIDES, Effect, EffectError, EffectRangeWarning, effect_library, make_effect,
+                              measurement_effects, parse_effects, process_effects)
+
+
+def _sheet_section5(shared):
+    """(id, side) of each row of the sheet's section-5 table."""
+    text = (shared / "alex-reference" / "README.md").read_text()
+    section = text[text.index("## 5."):]
+    return re.findall(r"^\| `(\w+)` \| (process|measurement) \|", section, flags=re.M)
+
+
+def test_registry_holds_the_sheets_ten_effects(shared):
+    rows = _sheet_section5(shared)
+    assert len(rows) == 10
+    lib = effect_library()
+    assert [name for name, _ in rows] == list(lib)
+    for name, side in rows:
+        assert lib[name]["side"] == side, name
+
+
+def test_every_parameter_is_complete_and_its_default_plausible():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")          # a default outside its own range would warn
+        for name, spec in effect_library().items():
+            assert spec["side"] in SIDES and spec["model"], name
+            assert spec["params"], name
+            for key, p in spec["params"].items():
+                assert {"default", "unit", "range", "valid", "about"} <= set(p), (name, key)
+                lo, hi = p["range"]
+                assert p["valid"][0] <= lo < hi <= p["valid"][1] or p.get("magnitude"), (name, key)
+            e = make_effect(name)
+            assert e.params == {k: p["default"] for k, p in spec["params"].items()}
+
+
+def test_sheet_defaults(shared):
+    """Spot checks against the sheet's section-5 defaults."""
+    assert make_effect("turbulence").params == {"w20_ms": 7.7}
+    assert make_effect("actuator_lag").params == {"tau_s": 0.3, "delay_s": 0.1}
+    assert make_effect("camera_misalignment").params == {"droll_deg": 2.0, "dpitch_deg": -3.0, "dyaw_deg": 2.0}
+    assert make_effect("imu_bias").params == {"gyro_x": 0.010, "gyro_y": -0.008, "gyro_z": 0.012,
+                                              "accel_x": 0.15, "accel_y": -0.10, "accel_z": 0.20}
+    assert make_effect("lens_distortion").params == {"k1": -0.20, "k2": 0.04}
+
+
+def test_dev_truth_effects_are_known(shared):
+    truths = sorted((shared / "flight-data" / "dev").glob("*.truth.json"))
+    assert len(truths) == 10
+    seen = set()
+    for path in truths:
+        for entry in json.loads(path.read_text())["effects"]:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")
+                (e,) = parse_effects([entry])
+            assert e.side == entry["side"], path.name
+            assert {k: e.params[k] for k in entry["params"]} == entry["params"]
+            assert e.to_dict()["name"] == entry["name"]
+            seen.add(e.name)
+    assert seen == {"turbulence", "actuator_lag", "camera_misalignment", "steady_wind"}
+
+
+def test_parse_forms():
+    effects = parse_effects(["actuator_lag:tau_s=0.2, delay_s=0", "imu_bias", "steady_wind:from_deg=90"])
+    assert [e.name for e in effects] == ["actuator_lag", "imu_bias", "steady_wind"]
+    assert effects[0].params == {"tau_s": 0.2, "delay_s": 0.0}
+    assert effects[2].params == {"speed_ms": 4.0, "from_deg": 90.0}
+    assert parse_effects("turbulence:w20_ms=12")[0].params == {"w20_ms": 12.0}
+    assert parse_effects(None) == [] and parse_effects([]) == []
+    assert effects[0].to_dict() == {"name": "actuator_lag", "params": {"tau_s": 0.2, "delay_s": 0.0},
+                                    "side": "process"}
+
+
+@pytest.mark.parametrize("spec, message", [
+    ("wind", r"unknown effect 'wind' \(known: turbulence, steady_wind"),
+    ("actuator_lag:tau=0.3", r"effect 'actuator_lag': unknown parameter\(s\) 'tau' \(known: tau_s, delay_s\)"),
+    ("actuator_lag:tau_s=fast", r"parameter 'tau_s' = 'fast' is not a number"),
+    ("actuator_lag:tau_s", r"'tau_s' is not param=value"),
+    ("actuator_lag:tau_s=0.2,tau_s=0.3", r"parameter 'tau_s' given twice"),
+    (":tau_s=0.2", r"no effect id"),
+    ("actuator_lag:tau_s=-0.1", r"'tau_s' = -0.1 s is outside the valid bounds"),
+    ("steady_wind:speed_ms=nan", r"'speed_ms' = nan"),
+    (["imu_bias", "imu_bias:gyro_x=0.01"], r"effect 'imu_bias' given more than once"),
+    ([{"name": "turbulence", "params": {"w20": 7.7}}], r"unknown parameter\(s\) 'w20'"),
+])
+def test_parse_errors_name_the_effect_or_parameter(spec, message):
+    with pytest.raises(EffectError, match=message):
+        parse_effects(spec)
+
+
+def test_out_of_range_warns_but_is_kept():
+    with pytest.warns(EffectRangeWarning, match=r"'w20_ms' = 30 m/s lies outside the plausible range"):
+        (e,) = parse_effects("turbulence:w20_ms=30")
+    assert e.params["w20_ms"] == 30.0
+    with pytest.warns(EffectRangeWarning, match=r"\|value\| in \[0.002, 0.02\]"):
+        parse_effects("imu_bias:gyro_z=0.05")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        parse_effects("imu_bias:gyro_z=-0.015")      # a negative bias of plausible magnitude
+
+
+def test_process_and_measurement_split():
+    spec = ["imu_bias", "turbulence", "lens_distortion", "actuator_lag"]
+    assert [e.name for e in process_effects(spec)] == ["turbulence", "actuator_lag"]
+    assert [e.name for e in measurement_effects(spec)] == ["imu_bias", "lens_distortion"]
+    assert all(isinstance(e, Effect) for e in process_effects(spec))
+    sides = {e.name: e.side for e in parse_effects(list(effect_library()))}
+    assert sum(s == "measurement" for s in sides.values()) == 3
