@@ -26,6 +26,14 @@ from .video import COASTED, LOST, TRACKED, ColorBlobDetector, track
 from ._core import FlightPathReconstruction, ReconstructionOptions, reconstruct_flight_path
 from .reconstruction import Reconstruction, reconstruct, reconstruction_options, write_reconstruction
 
+# Maneuver cards, the effect library, synthetic records and the section-10 studies (docs/cards.md,
+# docs/effects.md, docs/studies.md).
+from .cards import Card, CardError, card_names, inputs_from_record, load_card
+from .effects import (Effect, EffectError, EffectRangeWarning, effect_library, measurement_effects, parse_effects,
+                      process_effects)
+from .flightsim import simulate_record, write_simulation
+from .studies import run_study
+
 __version__ = "0.1.0"
 
 # Pinocchio-style conveniences on the C++ Model.
