@@ -95,10 +95,10 @@ def simulate_record(source: Card | Record | str, duration: float | None = None, 
     duration [s]: the card cut or extended with trim (default: the card's), or the record cut;
     effects: as parse_effects; heading [rad]: initial heading (default: data/flightsim.toml for a
     card, the record's first psi samples for a record); params: parameter overrides by name."""
+    effects: list[Effect] = parse_effects(effects)
     from .flight import Flight
     from .sensors import record_meta_template, sensor_table
     say = progress or (lambda message: None)
-    effects: list[Effect] = parse_effects(effects)
     t, dl, dr, meta, heading, card_name, inputs_from = _flight_plan(source, duration, heading, record_meta_template())
     flight_seed, sensor_seed = seeds(seed)
     started = time.perf_counter()
@@ -115,7 +115,7 @@ def simulate_record(source: Card | Record | str, duration: float | None = None, 
     table = sensor_table(flight.description, traj.t, traj.q, traj.v, traj.vdot, meta,
                          effects=[{"name": e.name, "params": e.params} for e in measurement_effects(effects)],
                          seed=sensor_seed)
-    table = table.copy()
+    table = table.drop(columns=["delta_l", "delta_r"], errors="ignore")   # the commanded strokes are ours
     table["t"] = t   # the record's own times (a flown record may not start at 0)
     table.insert(1, "delta_l", dl)
     table.insert(2, "delta_r", dr)
