@@ -183,3 +183,19 @@ def test_inputs_from_record(shared, tmp_path):
     holed.loc[7, "delta_r"] = np.nan
     with pytest.raises(RecordError, match="delta_r.*missing stroke"):
         inputs_from_record(Record(holed, rec.meta))
+
+
+def test_slew_limiter_is_the_plain_recursion(rng):
+    """The fast limiter (ramps stepped, tracking copied) against u_k = u_(k-1) + clip(target_k - u_(k-1))."""
+    from alexcore.cards import _slew_limited
+    steps = rng.uniform(0, 0.3, 40).repeat(rng.integers(1, 400, 40))       # plateaus of random length
+    smooth = 0.1 + 0.05 * np.sin(np.linspace(0, 30, steps.size))            # tracked where it moves slowly
+    target = np.vstack([steps, np.where(np.arange(steps.size) % 900 < 450, smooth, steps[::-1])])
+    max_step = 6e-4
+    expected = np.empty_like(target)
+    for row, line in enumerate(target):
+        u = 0.0
+        for k, goal in enumerate(line):
+            u += min(max(goal - u, -max_step), max_step)
+            expected[row, k] = u
+    np.testing.assert_allclose(_slew_limited(target, max_step), expected, rtol=0, atol=1e-15)

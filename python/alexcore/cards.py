@@ -156,14 +156,26 @@ class Card:
 
 
 def _slew_limited(target: np.ndarray, max_step: float) -> np.ndarray:
-    """u_k = u_(k-1) + clip(target_k - u_(k-1), +-max_step), from u_(-1) = 0 (lines released)."""
-    out = np.empty_like(target)
-    for row, line in enumerate(target):
-        u, values = 0.0, []
-        for goal in line.tolist():   # plain floats: this loop runs 10^5 times per line
-            u += min(max(goal - u, -max_step), max_step)
-            values.append(u)
-        out[row] = values
+    """u_k = u_(k-1) + clip(target_k - u_(k-1), +-max_step), from u_(-1) = 0 (lines released).
+    Where u has caught up with a target that moves less than max_step per step, u = target; only
+    the ramps after larger jumps are stepped through one by one."""
+    out = target.copy()
+    for line, res in zip(target, out):
+        values = line.tolist()
+        jumps = np.flatnonzero(np.abs(np.diff(line, prepend=0.0)) > max_step)
+        k = 0
+        for j in jumps.tolist():
+            if j < k:
+                continue   # inside a ramp already stepped through
+            u, k = (values[j - 1] if j > 0 else 0.0), j
+            while k < len(values):
+                step = values[k] - u
+                if abs(step) <= max_step:
+                    k += 1   # caught up: u follows the target again
+                    break
+                u += max_step if step > 0 else -max_step
+                res[k] = u
+                k += 1
     return out
 
 
