@@ -6,8 +6,8 @@ import warnings
 
 import pytest
 
-from alexcore.effects import (SIDES, Effect, EffectError, EffectRangeWarning, effect_library, make_effect,
-                              measurement_effects, parse_effects, process_effects)
+from alexcore.effects import (SIDES, Effect, EffectError, EffectRangeWarning, effect_library, measurement_effects,
+                              parse_effects, process_effects)
 
 
 def _sheet_section5(shared):
@@ -36,18 +36,18 @@ def test_every_parameter_is_complete_and_its_default_plausible():
                 assert {"default", "unit", "range", "valid", "about"} <= set(p), (name, key)
                 lo, hi = p["range"]
                 assert p["valid"][0] <= lo < hi <= p["valid"][1] or p.get("magnitude"), (name, key)
-            e = make_effect(name)
+            e = Effect(name)
             assert e.params == {k: p["default"] for k, p in spec["params"].items()}
 
 
 def test_sheet_defaults(shared):
     """Spot checks against the sheet's section-5 defaults."""
-    assert make_effect("turbulence").params == {"w20_ms": 7.7}
-    assert make_effect("actuator_lag").params == {"tau_s": 0.3, "delay_s": 0.1}
-    assert make_effect("camera_misalignment").params == {"droll_deg": 2.0, "dpitch_deg": -3.0, "dyaw_deg": 2.0}
-    assert make_effect("imu_bias").params == {"gyro_x": 0.010, "gyro_y": -0.008, "gyro_z": 0.012,
+    assert Effect("turbulence").params == {"w20_ms": 7.7}
+    assert Effect("actuator_lag").params == {"tau_s": 0.3, "delay_s": 0.1}
+    assert Effect("camera_misalignment").params == {"droll_deg": 2.0, "dpitch_deg": -3.0, "dyaw_deg": 2.0}
+    assert Effect("imu_bias").params == {"gyro_x": 0.010, "gyro_y": -0.008, "gyro_z": 0.012,
                                               "accel_x": 0.15, "accel_y": -0.10, "accel_z": 0.20}
-    assert make_effect("lens_distortion").params == {"k1": -0.20, "k2": 0.04}
+    assert Effect("lens_distortion").params == {"k1": -0.20, "k2": 0.04}
 
 
 def test_dev_truth_effects_are_known(shared):

@@ -26,11 +26,45 @@ class EffectRangeWarning(UserWarning):
     """A parameter value outside the effect's plausible range (allowed, but probably a mistake)."""
 
 
+def _check_value(effect: str, key: str, value: float, spec: dict) -> None:
+    lo, hi = spec["valid"]
+    if not (math.isfinite(value) and lo <= value <= hi):
+        raise EffectError(f"effect '{effect}': parameter '{key}' = {value!r} {spec['unit']} is outside the "
+                          f"valid bounds [{lo:g}, {hi:g}]")
+    r_lo, r_hi = spec["range"]
+    size = abs(value) if spec.get("magnitude") else value
+    if not r_lo <= size <= r_hi:
+        what = "|value|" if spec.get("magnitude") else "value"
+        warnings.warn(f"effect '{effect}': parameter '{key}' = {value:g} {spec['unit']} lies outside the plausible "
+                      f"range ({what} in [{r_lo:g}, {r_hi:g}])", EffectRangeWarning, stacklevel=4)
+
+
 @dataclass(frozen=True)
 class Effect:
-    """One effect switched on, with all its parameters (defaults filled in by :func:`make_effect`)."""
+    """One effect switched on. Made with a known name and known parameters (EffectError otherwise),
+    values outside the plausible range warn (EffectRangeWarning); missing parameters get their
+    defaults, so ``params`` always holds all of the effect's parameters."""
     name: str
     params: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.name not in LIBRARY:
+            raise EffectError(f"unknown effect '{self.name}' (known: {', '.join(LIBRARY)})")
+        specs = LIBRARY[self.name]["params"]
+        given = dict(self.params or {})
+        unknown = [k for k in given if k not in specs]
+        if unknown:
+            raise EffectError(f"effect '{self.name}': unknown parameter(s) {', '.join(map(repr, unknown))} "
+                              f"(known: {', '.join(specs)})")
+        full = {}
+        for key, spec in specs.items():
+            value = given.get(key, spec["default"])
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise EffectError(f"effect '{self.name}': parameter '{key}' must be a number ({spec['unit']}), "
+                                  f"got {value!r}")
+            _check_value(self.name, key, float(value), spec)
+            full[key] = float(value)
+        object.__setattr__(self, "params", full)
 
     @property
     def side(self) -> str:
@@ -44,39 +78,6 @@ class Effect:
 def effect_library() -> dict[str, dict]:
     """The registry: effect id -> {side, model, params: {name: {default, unit, range, valid, about}}}."""
     return {name: {**spec, "params": {k: dict(v) for k, v in spec["params"].items()}} for name, spec in LIBRARY.items()}
-
-
-def _check_value(effect: str, key: str, value: float, spec: dict) -> None:
-    lo, hi = spec["valid"]
-    if not (math.isfinite(value) and lo <= value <= hi):
-        raise EffectError(f"effect '{effect}': parameter '{key}' = {value!r} {spec['unit']} is outside the "
-                          f"valid bounds [{lo:g}, {hi:g}]")
-    r_lo, r_hi = spec["range"]
-    size = abs(value) if spec.get("magnitude") else value
-    if not r_lo <= size <= r_hi:
-        what = "|value|" if spec.get("magnitude") else "value"
-        warnings.warn(f"effect '{effect}': parameter '{key}' = {value:g} {spec['unit']} lies outside the plausible "
-                      f"range ({what} in [{r_lo:g}, {r_hi:g}])", EffectRangeWarning, stacklevel=3)
-
-
-def make_effect(name: str, params: dict | None = None) -> Effect:
-    """An Effect with its parameters checked and the missing ones set to their defaults."""
-    if name not in LIBRARY:
-        raise EffectError(f"unknown effect '{name}' (known: {', '.join(LIBRARY)})")
-    specs = LIBRARY[name]["params"]
-    params = dict(params or {})
-    unknown = [k for k in params if k not in specs]
-    if unknown:
-        raise EffectError(f"effect '{name}': unknown parameter(s) {', '.join(map(repr, unknown))} "
-                          f"(known: {', '.join(specs)})")
-    full = {}
-    for key, spec in specs.items():
-        value = params.get(key, spec["default"])
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise EffectError(f"effect '{name}': parameter '{key}' must be a number ({spec['unit']}), got {value!r}")
-        _check_value(name, key, float(value), spec)
-        full[key] = float(value)
-    return Effect(name, full)
 
 
 def parse_effect(text: str) -> Effect:
@@ -98,22 +99,22 @@ def parse_effect(text: str) -> Effect:
         except ValueError:
             raise EffectError(f"--effects {text!r}: effect '{name}': parameter '{key}' = {value.strip()!r} "
                               f"is not a number") from None
-    return make_effect(name, params)
+    return Effect(name, params)
 
 
 def parse_effects(spec) -> list[Effect]:
     """Effects from the command line: a string or a list of strings (the flag repeated), each
-    ``ID`` (defaults) or ``ID:param=value,...``; Effect objects and {"name", "params"} dicts pass
-    through checked. An effect may appear once."""
+    ``ID`` (defaults) or ``ID:param=value,...``; Effect objects pass through and {"name", "params"}
+    dicts (a truth file's list) are checked likewise. An effect may appear once."""
     if spec is None:
         return []
     items = [spec] if isinstance(spec, (str, Effect, dict)) else list(spec)
     out: list[Effect] = []
     for item in items:
         if isinstance(item, Effect):
-            e = make_effect(item.name, item.params)
+            e = item
         elif isinstance(item, dict):
-            e = make_effect(item.get("name"), item.get("params"))
+            e = Effect(item.get("name"), item.get("params"))
         else:
             e = parse_effect(str(item))
         if any(o.name == e.name for o in out):
