@@ -4,3 +4,4 @@
 #include <nanobind/nanobind.h>
 
 void bind_multibody(nanobind::module_& m);
+void bind_serialization(nanobind::module_& m);

@@ -1,6 +1,7 @@
 #include "alexcore/model.hpp"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include <Eigen/Eigenvalues>
@@ -11,6 +12,13 @@ namespace {
 struct JointDims {
   int nq, nv;
 };
+// The axis scaled to unit length; one already unit to rounding is kept as it
+// is, so that a serialized model reads back bit for bit.
+Vector3 unit(const Vector3& axis) {
+  const double n = axis.norm();
+  return std::abs(n - 1.0) <= 4 * std::numeric_limits<double>::epsilon() ? axis : Vector3(axis / n);
+}
+
 JointDims dims(JointType type) {
   switch (type) {
     case JointType::Fixed: return {0, 0};
@@ -117,12 +125,12 @@ int ModelBuilder::add_body(const std::string& name, const std::string& parent, J
   if (needs_axis) {
     if (!axis.allFinite() || axis.norm() < 1e-12)
       throw ModelError("body '" + name + "': joint axis is zero or not finite");
-    j.axis = axis.normalized();
+    j.axis = unit(axis);
   }
   if (type == JointType::Universal) {
     if (!axis2.allFinite() || axis2.norm() < 1e-12)
       throw ModelError("body '" + name + "': second joint axis is zero or not finite");
-    j.axis2 = axis2.normalized();
+    j.axis2 = unit(axis2);
     if (std::abs(j.axis.dot(j.axis2)) > 1e-9)
       throw ModelError("body '" + name + "': universal joint axes must be orthogonal");
   }

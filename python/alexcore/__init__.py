@@ -17,3 +17,11 @@ Model.create_data = lambda self: Data(self)
 Model.to_mjcf = lambda self, path=None, **kw: to_mjcf(self, path, **kw)
 
 __all__ = [n for n in dir() if not n.startswith("_")]
+
+# Model files in the C++ text format (serialize_model): Model.save / Model.load.
+from ._core import deserialize_model, read_model_file, serialize_model  # noqa: E402
+from .model import load_model_text, save_model_text  # noqa: E402
+
+Model.save = lambda self, path: save_model_text(self, path)
+Model.load = staticmethod(load_model_text)
+__all__ = [n for n in dir() if not n.startswith("_")]

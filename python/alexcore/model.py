@@ -10,6 +10,7 @@ sheet. See ``data/alex.toml`` and docs/model-format.md.
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -282,3 +283,19 @@ def to_mjcf(model: _core.Model, path=None, name: str = "alexcore", equalities: s
     if path is not None:
         Path(path).write_text(xml)
     return xml
+
+
+def save_model_text(model: _core.Model, path) -> None:
+    """Write the model in the C++ text format (serialize_model), whole or not at all."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        tmp.write_text(_core.serialize_model(model))
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def load_model_text(path) -> _core.Model:
+    """Read a model written by save_model_text (Model.save); ModelError names the file and line."""
+    return _core.read_model_file(str(path))

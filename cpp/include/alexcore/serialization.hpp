@@ -1,0 +1,19 @@
+// A Model as plain text: versioned, human-readable, full double precision.
+// Used to pickle models (to send them to Dask workers) and to hand the ALEX
+// tree to the C++ benchmark. The format is described in docs/multibody.md.
+#pragma once
+
+#include <string>
+
+#include "alexcore/model.hpp"
+
+namespace alexcore {
+
+std::string serialize_model(const Model& model);
+// Rebuilds the model through ModelBuilder, so every body is checked again;
+// throws ModelError naming the line of malformed input.
+Model deserialize_model(const std::string& text);
+// deserialize_model of a file's contents; ModelError names the file.
+Model read_model_file(const std::string& path);
+
+}  // namespace alexcore
