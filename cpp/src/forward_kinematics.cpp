@@ -2,35 +2,40 @@
 
 namespace alexcore {
 
-void forward_kinematics(const Model& model, Data& data, const VectorX& q) {
+namespace {
+// One pass from the root: poses; with v velocities and the velocity-product
+// accelerations cJ; with a accelerations.
+void kinematics_pass(const Model& model, Data& data, const VectorX& q, const VectorX* v,
+                     const VectorX* a) {
   SE3 MJ;
   for (int i = 0; i < model.nbodies(); ++i) {
     const Joint& j = model.joints[i];
+    const int p = j.parent;
     joint_calc(j, q, MJ, data.S[i]);
     data.liMi[i] = j.placement * MJ;
-    data.oMi[i] = j.parent < 0 ? data.liMi[i] : data.oMi[j.parent] * data.liMi[i];
+    data.oMi[i] = p < 0 ? data.liMi[i] : data.oMi[p] * data.liMi[i];
+    if (!v) continue;
+    const Motion vJ = joint_motion(j, data.S[i], *v);
+    data.v[i] = p < 0 ? vJ : Motion(data.liMi[i].act_inv_motion(data.v[p]) + vJ);
+    data.cJ[i] = joint_bias(j, data.S[i], *v) + cross_motion(data.v[i], vJ);
+    if (!a) continue;
+    data.a[i] = joint_motion(j, data.S[i], *a) + data.cJ[i];
+    if (p >= 0) data.a[i] += data.liMi[i].act_inv_motion(data.a[p]);
   }
+}
+}  // namespace
+
+void forward_kinematics(const Model& model, Data& data, const VectorX& q) {
+  kinematics_pass(model, data, q, nullptr, nullptr);
 }
 
 void forward_kinematics(const Model& model, Data& data, const VectorX& q, const VectorX& v) {
-  forward_kinematics(model, data, q);
-  for (int i = 0; i < model.nbodies(); ++i) {
-    const Joint& j = model.joints[i];
-    const Motion vJ = data.S[i] * v.segment(j.idx_v, j.nv);
-    data.v[i] = j.parent < 0 ? vJ : Motion(data.liMi[i].act_inv_motion(data.v[j.parent]) + vJ);
-  }
+  kinematics_pass(model, data, q, &v, nullptr);
 }
 
 void forward_kinematics(const Model& model, Data& data, const VectorX& q, const VectorX& v,
                         const VectorX& a) {
-  forward_kinematics(model, data, q, v);
-  for (int i = 0; i < model.nbodies(); ++i) {
-    const Joint& j = model.joints[i];
-    const Motion vJ = data.S[i] * v.segment(j.idx_v, j.nv);
-    data.cJ[i] = joint_bias(j, q, v);
-    data.a[i] = data.S[i] * a.segment(j.idx_v, j.nv) + data.cJ[i] + cross_motion(data.v[i], vJ);
-    if (j.parent >= 0) data.a[i] += data.liMi[i].act_inv_motion(data.a[j.parent]);
-  }
+  kinematics_pass(model, data, q, &v, &a);
 }
 
 }  // namespace alexcore

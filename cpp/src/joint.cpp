@@ -1,4 +1,4 @@
-#include "alexcore/algorithms.hpp"
+#include "alexcore/joint.hpp"
 
 namespace alexcore {
 
@@ -39,17 +39,6 @@ void joint_calc(const Joint& j, const VectorX& q, SE3& M, Matrix6x& S) {
       S.setIdentity(6, 6);
       break;
   }
-}
-
-// S_dot * v in the child frame: nonzero only for the universal joint, whose
-// first axis turns with the second rotation.
-Motion joint_bias(const Joint& j, const VectorX& q, const VectorX& v) {
-  Motion c = Motion::Zero();
-  if (j.type == JointType::Universal) {
-    const Matrix3 Rb = Eigen::AngleAxisd(q[j.idx_q + 1], j.axis2).toRotationMatrix();
-    c.tail<3>() = -v[j.idx_v] * v[j.idx_v + 1] * j.axis2.cross(Rb.transpose() * j.axis);
-  }
-  return c;
 }
 
 }  // namespace alexcore

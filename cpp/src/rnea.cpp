@@ -15,7 +15,7 @@ const VectorX& rnea(const Model& model, Data& data, const VectorX& q, const Vect
   }
   for (int i = model.nbodies() - 1; i >= 0; --i) {
     const Joint& j = model.joints[i];
-    data.tau.segment(j.idx_v, j.nv) = data.S[i].transpose() * data.f[i];
+    joint_project(j, data.S[i], data.f[i], data.tau);
     if (j.parent >= 0) data.f[j.parent] += data.liMi[i].act_force(data.f[i]);
   }
   return data.tau;

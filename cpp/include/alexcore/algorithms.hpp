@@ -5,14 +5,10 @@
 
 #include <vector>
 
+#include "alexcore/joint.hpp"
 #include "alexcore/model.hpp"
 
 namespace alexcore {
-
-// Per-joint kinematics: child pose in the joint frame, motion subspace,
-// joint velocity and bias acceleration (all in the child frame).
-void joint_calc(const Joint& joint, const VectorX& q, SE3& M_J, Matrix6x& S);
-Motion joint_bias(const Joint& joint, const VectorX& q, const VectorX& v);
 
 // configuration.cpp
 VectorX neutral(const Model& model);
@@ -23,6 +19,8 @@ VectorX normalize(const Model& model, const VectorX& q);
 MatrixX tangent_map(const Model& model, const VectorX& q);
 void check_configuration(const Model& model, const VectorX& q);
 void check_velocity(const Model& model, const VectorX& v, const char* what = "v");
+// The Data was made for this model (Data(model)).
+void check_data(const Model& model, const Data& data);
 
 // forward_kinematics.cpp: poses; with v velocities; with a accelerations.
 void forward_kinematics(const Model& model, Data& data, const VectorX& q);

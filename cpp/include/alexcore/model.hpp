@@ -80,7 +80,7 @@ struct Data {
   std::vector<Matrix6x> S;   // motion subspace, body frame
   std::vector<Motion> v;     // spatial velocity, body frame
   std::vector<Motion> a;     // spatial acceleration, body frame (gravity not included)
-  std::vector<Motion> cJ;    // joint bias acceleration
+  std::vector<Motion> cJ;    // velocity-product acceleration S_dot v + v x (S v), body frame
   std::vector<Force> f;      // RNEA body forces
   std::vector<Matrix6> Yc;   // CRBA composite inertias / ABA articulated inertias
   std::vector<Force> pA;     // ABA bias forces
