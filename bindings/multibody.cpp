@@ -1,9 +1,11 @@
 #include <nanobind/eigen/dense.h>
+#include <nanobind/stl/pair.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
 #include "alexcore/algorithms.hpp"
 #include "bindings.hpp"
+#include "numpy_result.hpp"
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -24,9 +26,13 @@ std::vector<Force> forces_from_rows(const Model& model, const MatrixX& rows) {
   for (int i = 0; i < model.nbodies(); ++i) f[i] = rows.row(i).transpose();
   return f;
 }
-void check_body(const Model& model, int body) {
-  if (body < 0 || body >= model.nbodies()) throw ModelError("body index out of range");
+void check_body(int nbodies, int body) {
+  if (body < 0 || body >= nbodies)
+    throw ModelError("body index " + std::to_string(body) + " out of range (the model has " +
+                     std::to_string(nbodies) + " bodies)");
 }
+void check_body(const Model& model, int body) { check_body(model.nbodies(), body); }
+void check_body(const Data& data, int body) { check_body(static_cast<int>(data.oMi.size()), body); }
 }  // namespace
 
 void bind_multibody(nb::module_& m) {
@@ -91,27 +97,28 @@ void bind_multibody(nb::module_& m) {
       .def_prop_ro("v", [](const Data& d) { return d.v; })
       .def_prop_ro("a", [](const Data& d) { return d.a; });
 
-  m.def("neutral", &neutral, "model"_a);
+  m.def("neutral", [](const Model& mo) { return bindings::numpy_vector(neutral(mo)); }, "model"_a);
   m.def("integrate", [](const Model& mo, const VectorX& q, const VectorX& v) {
     check_configuration(mo, q);
     check_velocity(mo, v);
-    return integrate(mo, q, v);
+    return bindings::numpy_vector(integrate(mo, q, v));
   }, "model"_a, "q"_a, "v"_a);
   m.def("difference", [](const Model& mo, const VectorX& q0, const VectorX& q1) {
     check_configuration(mo, q0);
     check_configuration(mo, q1);
-    return difference(mo, q0, q1);
+    return bindings::numpy_vector(difference(mo, q0, q1));
   }, "model"_a, "q0"_a, "q1"_a);
   m.def("normalize", [](const Model& mo, const VectorX& q) {
     if (q.size() != mo.nq) throw ModelError("q has the wrong size");
-    return normalize(mo, q);
+    return bindings::numpy_vector(normalize(mo, q));
   }, "model"_a, "q"_a);
   m.def("tangent_map", [](const Model& mo, const VectorX& q) {
     check_configuration(mo, q);
-    return tangent_map(mo, q);
+    return bindings::numpy_matrix(tangent_map(mo, q));
   }, "model"_a, "q"_a);
 
   m.def("forward_kinematics", [](const Model& mo, Data& d, const VectorX& q, nb::object v, nb::object a) {
+    check_data(mo, d);
     check_configuration(mo, q);
     if (v.is_none()) return forward_kinematics(mo, d, q);
     const VectorX vv = nb::cast<VectorX>(v);
@@ -121,63 +128,81 @@ void bind_multibody(nb::module_& m) {
     check_velocity(mo, aa, "a");
     forward_kinematics(mo, d, q, vv, aa);
   }, "model"_a, "data"_a, "q"_a, "v"_a = nb::none(), "a"_a = nb::none());
-  m.def("point_position", [](const Data& d, int body, const Vector3& p) { return point_position(d, body, p); },
+  m.def("point_position", [](const Data& d, int body, const Vector3& p) {
+    check_body(d, body);
+    return bindings::numpy_vector(point_position(d, body, p));
+  },
         "data"_a, "body"_a, "point"_a);
-  m.def("point_velocity", [](const Data& d, int body, const Vector3& p) { return point_velocity(d, body, p); },
+  m.def("point_velocity", [](const Data& d, int body, const Vector3& p) {
+    check_body(d, body);
+    return bindings::numpy_vector(point_velocity(d, body, p));
+  },
         "data"_a, "body"_a, "point"_a);
-  m.def("point_acceleration", [](const Data& d, int body, const Vector3& p) { return point_acceleration(d, body, p); },
+  m.def("point_acceleration", [](const Data& d, int body, const Vector3& p) {
+    check_body(d, body);
+    return bindings::numpy_vector(point_acceleration(d, body, p));
+  },
         "data"_a, "body"_a, "point"_a);
   m.def("body_jacobian", [](const Model& mo, const Data& d, int body, const std::string& frame) {
     check_body(mo, body);
+    check_data(mo, d);
     MatrixX J;
     body_jacobian(mo, d, body, frame_from_name(frame), J);
-    return J;
+    return bindings::numpy_matrix(J);
   }, "model"_a, "data"_a, "body"_a, "frame"_a = "local");
   m.def("point_jacobian", [](const Model& mo, const Data& d, int body, const Vector3& p) {
     check_body(mo, body);
+    check_data(mo, d);
     MatrixX J;
     point_jacobian(mo, d, body, p, J);
-    return J;
+    return bindings::numpy_matrix(J);
   }, "model"_a, "data"_a, "body"_a, "point"_a);
 
   m.def("rnea", [](const Model& mo, Data& d, const VectorX& q, const VectorX& v, const VectorX& a, nb::object fext) {
+    check_data(mo, d);
     check_configuration(mo, q);
     check_velocity(mo, v);
     check_velocity(mo, a, "a");
-    if (fext.is_none()) return rnea(mo, d, q, v, a);
+    if (fext.is_none()) return bindings::numpy_vector(rnea(mo, d, q, v, a));
     const std::vector<Force> f = forces_from_rows(mo, nb::cast<MatrixX>(fext));
-    return rnea(mo, d, q, v, a, &f);
+    return bindings::numpy_vector(rnea(mo, d, q, v, a, &f));
   }, "model"_a, "data"_a, "q"_a, "v"_a, "a"_a, "fext"_a = nb::none(),
      "Inverse dynamics: tau = M(q) a + h(q, v) - sum_i J_i^T fext_i.");
   m.def("nonlinear_effects", [](const Model& mo, Data& d, const VectorX& q, const VectorX& v) {
+    check_data(mo, d);
     check_configuration(mo, q);
     check_velocity(mo, v);
-    return nonlinear_effects(mo, d, q, v);
+    return bindings::numpy_vector(nonlinear_effects(mo, d, q, v));
   }, "model"_a, "data"_a, "q"_a, "v"_a);
   m.def("crba", [](const Model& mo, Data& d, const VectorX& q) {
+    check_data(mo, d);
     check_configuration(mo, q);
-    return crba(mo, d, q);
+    return bindings::numpy_matrix(crba(mo, d, q));
   }, "model"_a, "data"_a, "q"_a, "Joint-space mass matrix M(q) (symmetric, both triangles).");
   m.def("aba", [](const Model& mo, Data& d, const VectorX& q, const VectorX& v, const VectorX& tau, nb::object fext) {
+    check_data(mo, d);
     check_configuration(mo, q);
     check_velocity(mo, v);
     check_velocity(mo, tau, "tau");
-    if (fext.is_none()) return aba(mo, d, q, v, tau);
+    if (fext.is_none()) return bindings::numpy_vector(aba(mo, d, q, v, tau));
     const std::vector<Force> f = forces_from_rows(mo, nb::cast<MatrixX>(fext));
-    return aba(mo, d, q, v, tau, &f);
+    return bindings::numpy_vector(aba(mo, d, q, v, tau, &f));
   }, "model"_a, "data"_a, "q"_a, "v"_a, "tau"_a, "fext"_a = nb::none(), "Forward dynamics (articulated-body algorithm).");
   m.def("kinetic_energy", [](const Model& mo, Data& d, const VectorX& q, const VectorX& v) {
+    check_data(mo, d);
     check_configuration(mo, q);
     check_velocity(mo, v);
     return kinetic_energy(mo, d, q, v);
   }, "model"_a, "data"_a, "q"_a, "v"_a);
   m.def("potential_energy", [](const Model& mo, Data& d, const VectorX& q) {
+    check_data(mo, d);
     check_configuration(mo, q);
     return potential_energy(mo, d, q);
   }, "model"_a, "data"_a, "q"_a);
   m.def("momentum", [](const Model& mo, Data& d, const VectorX& q, const VectorX& v) {
+    check_data(mo, d);
     check_configuration(mo, q);
     check_velocity(mo, v);
-    return momentum(mo, d, q, v);
+    return bindings::numpy_vector(momentum(mo, d, q, v));
   }, "model"_a, "data"_a, "q"_a, "v"_a, "World-frame [linear; angular] momentum about the origin.");
 }

@@ -20,6 +20,23 @@ Quaternion quat_exp3(const Vector3& w) {
   const double s = th < 1e-8 ? 0.5 - th * th / 48.0 : std::sin(0.5 * th) / th;
   return Quaternion(std::cos(0.5 * th), s * w.x(), s * w.y(), s * w.z());
 }
+// "q has size 20, the model needs nq = 22: joint 'canopy' (revolute) needs q[21:22]".
+std::string size_message(const Model& model, const char* what, Eigen::Index size, bool config) {
+  std::ostringstream m;
+  m << what << " has size " << size << ", the model needs " << (config ? "nq = " : "nv = ")
+    << (config ? model.nq : model.nv);
+  for (const Joint& j : model.joints) {
+    const int start = config ? j.idx_q : j.idx_v, n = config ? j.nq : j.nv;
+    if (n > 0 && start + n > size) {
+      m << ": joint '" << j.name << "' (" << joint_type_name(j.type) << ") needs " << what << "["
+        << start << ":" << start + n << "]";
+      return m.str();
+    }
+  }
+  if (!model.joints.empty()) m << ": " << what << "[" << (config ? model.nq : model.nv)
+                               << ":] is beyond the last joint '" << model.joints.back().name << "'";
+  return m.str();
+}
 }  // namespace
 
 VectorX neutral(const Model& model) {
@@ -123,11 +140,7 @@ MatrixX tangent_map(const Model& model, const VectorX& q) {
 }
 
 void check_configuration(const Model& model, const VectorX& q) {
-  if (q.size() != model.nq) {
-    std::ostringstream m;
-    m << "q has size " << q.size() << ", the model needs nq = " << model.nq;
-    throw ModelError(m.str());
-  }
+  if (q.size() != model.nq) throw ModelError(size_message(model, "q", q.size(), true));
   for (const Joint& j : model.joints) {
     for (int i = 0; i < j.nq; ++i)
       if (!std::isfinite(q[j.idx_q + i]))
@@ -143,15 +156,23 @@ void check_configuration(const Model& model, const VectorX& q) {
 }
 
 void check_velocity(const Model& model, const VectorX& v, const char* what) {
-  if (v.size() != model.nv) {
-    std::ostringstream m;
-    m << what << " has size " << v.size() << ", the model needs nv = " << model.nv;
-    throw ModelError(m.str());
-  }
+  if (v.size() != model.nv) throw ModelError(size_message(model, what, v.size(), false));
   for (const Joint& j : model.joints)
     for (int i = 0; i < j.nv; ++i)
       if (!std::isfinite(v[j.idx_v + i]))
         throw ModelError(std::string(what) + " of joint '" + j.name + "' is not finite");
+}
+
+void check_data(const Model& model, const Data& data) {
+  bool ok = static_cast<int>(data.S.size()) == model.nbodies() && data.tau.size() == model.nv &&
+            data.M.rows() == model.nv && data.ddq.size() == model.nv;
+  for (int i = 0; ok && i < model.nbodies(); ++i) ok = data.Dinv[i].rows() == model.joints[i].nv;
+  if (!ok) {
+    std::ostringstream m;
+    m << "the Data was made for another model (this one has " << model.nbodies() << " bodies, nv = "
+      << model.nv << "): make it with model.create_data()";
+    throw ModelError(m.str());
+  }
 }
 
 }  // namespace alexcore
