@@ -63,4 +63,26 @@ if(ALEXCORE_BENCH)
     target_link_libraries(${name} PRIVATE alexcore_core benchmark::benchmark)
     target_compile_definitions(${name} PRIVATE ALEXCORE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/python/alexcore/data")
   endforeach()
+  # Pinocchio's C++ as the baseline (bench/pinocchio), when the pip package
+  # `pin` is installed: it ships headers and libraries under cmeel.prefix but
+  # no usable CMake config (urdfdom_headers is missing), so set it up by hand.
+  find_package(Python 3.9 COMPONENTS Interpreter QUIET)
+  if(Python_Interpreter_FOUND)
+    execute_process(COMMAND "${Python_EXECUTABLE}" -c "import cmeel; print(cmeel.__path__[0] + '.prefix')"
+                    OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE CMEEL_PREFIX ERROR_QUIET)
+  endif()
+  find_library(PINOCCHIO_DEFAULT_LIB pinocchio_default HINTS ${CMEEL_PREFIX}/lib NO_DEFAULT_PATH)
+  find_library(PINOCCHIO_BOOST_SERIALIZATION boost_serialization HINTS ${CMEEL_PREFIX}/lib NO_DEFAULT_PATH)
+  if(PINOCCHIO_DEFAULT_LIB AND PINOCCHIO_BOOST_SERIALIZATION AND EXISTS ${CMEEL_PREFIX}/include/pinocchio/algorithm/rnea.hpp)
+    add_executable(bench_pinocchio ${CMAKE_CURRENT_SOURCE_DIR}/bench/pinocchio/bench_pinocchio.cpp)
+    target_include_directories(bench_pinocchio SYSTEM PRIVATE ${CMEEL_PREFIX}/include)
+    # As Pinocchio's exported targets define them.
+    target_compile_definitions(bench_pinocchio PRIVATE BOOST_MPL_LIMIT_LIST_SIZE=30 BOOST_MPL_LIMIT_VECTOR_SIZE=30
+      BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS BOOST_FUSION_INVOKE_MAX_ARITY=12 PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION)
+    target_link_libraries(bench_pinocchio PRIVATE Eigen3::Eigen ${PINOCCHIO_DEFAULT_LIB}
+      ${PINOCCHIO_BOOST_SERIALIZATION} benchmark::benchmark)
+    set_target_properties(bench_pinocchio PROPERTIES BUILD_RPATH "${CMEEL_PREFIX}/lib")
+  else()
+    message(STATUS "Pinocchio's C++ (pip package pin) not found: bench_pinocchio is not built")
+  endif()
 endif()
