@@ -37,6 +37,24 @@ Vector3 log3(const Matrix3& R) {
   return th * n.normalized();
 }
 
+// With Y = [A B; B^T C] and F = [R 0; T R R], T = skew(t), and A', B', C' the
+// blocks rotated (R A R^T ...): F Y F^T = [A', B' - A' T; T A' + B'^T,
+// C' + T B' - B'^T T - T A' T]. About half the work of two 6x6 products.
+Matrix6 SE3::act_inertia(const Matrix6& Y) const {
+  const Matrix3 A = R * Y.topLeftCorner<3, 3>() * R.transpose();
+  const Matrix3 B = R * Y.topRightCorner<3, 3>() * R.transpose();
+  const Matrix3 C = R * Y.bottomRightCorner<3, 3>() * R.transpose();
+  const Matrix3 T = skew(t);
+  const Matrix3 AT = A * T;
+  const Matrix3 TB = T * B;
+  Matrix6 out;
+  out.topLeftCorner<3, 3>() = A;
+  out.topRightCorner<3, 3>() = B - AT;
+  out.bottomLeftCorner<3, 3>() = out.topRightCorner<3, 3>().transpose();
+  out.bottomRightCorner<3, 3>() = C + TB + TB.transpose() - T * AT;
+  return out;
+}
+
 // V(w) of the SE(3) exponential: t = V v.
 static Matrix3 left_jacobian(const Vector3& w) {
   const double th2 = w.squaredNorm();

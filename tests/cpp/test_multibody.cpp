@@ -155,6 +155,19 @@ INSTANTIATE_TEST_SUITE_P(Roots, Trees,
                          ::testing::Values(JointType::FreeFlyer, JointType::Revolute, JointType::Spherical),
                          [](const auto& info) { return std::string(joint_type_name(info.param)); });
 
+TEST(Spatial, InertiaTransformsAgreeWithTheirMatrices) {
+  Rng rng;
+  const SE3 X(exp3(rng.vec3()), rng.vec3());
+  const Inertia I1 = inertia(rng, 1.5), I2 = inertia(rng, 0.7);
+  const Matrix6 B = X.inverse().action();  // parent-frame motion to child frame
+  const Matrix6 Y = I1.matrix() + 0.3 * Matrix6::Identity();  // symmetric, not a rigid body's
+  EXPECT_LT(max_abs(X.act_inertia(Y) - B.transpose() * Y * B), 1e-12);
+  EXPECT_LT(max_abs(I1.transformed(X).matrix() - B.transpose() * I1.matrix() * B), 1e-12);
+  Inertia sum = I1;
+  sum += I2;
+  EXPECT_LT(max_abs(sum.matrix() - I1.matrix() - I2.matrix()), 1e-12);
+}
+
 TEST(ModelChecks, BadBodiesThrowNamingTheBody) {
   Rng rng;
   const auto add = [&](const std::string& name, const std::string& parent, const Inertia& I,

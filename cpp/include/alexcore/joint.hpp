@@ -27,8 +27,10 @@ inline Motion joint_motion(const Joint& j, const Matrix6x& S, const VectorX& v) 
   return m;
 }
 
-// Joint force S^T f, written into the joint's block of out.
-inline void joint_project(const Joint& j, const Matrix6x& S, const Force& f, VectorX& out) {
+// Joint force S^T f, written into the joint's block of out (a v-sized vector or
+// a column of an nv x nv matrix).
+template <class Out>
+inline void joint_project(const Joint& j, const Matrix6x& S, const Force& f, Out&& out) {
   const int i = j.idx_v;
   switch (j.type) {
     case JointType::Fixed: break;
@@ -38,8 +40,8 @@ inline void joint_project(const Joint& j, const Matrix6x& S, const Force& f, Vec
       out[i] = S.col(0).tail<3>().dot(f.tail<3>());
       out[i + 1] = j.axis2.dot(f.tail<3>());
       break;
-    case JointType::Spherical: out.segment<3>(i) = f.tail<3>(); break;
-    case JointType::FreeFlyer: out.segment<6>(i) = f; break;
+    case JointType::Spherical: out.template segment<3>(i) = f.template tail<3>(); break;
+    case JointType::FreeFlyer: out.template segment<6>(i) = f; break;
   }
 }
 

@@ -82,7 +82,8 @@ struct Data {
   std::vector<Motion> a;     // spatial acceleration, body frame (gravity not included)
   std::vector<Motion> cJ;    // velocity-product acceleration S_dot v + v x (S v), body frame
   std::vector<Force> f;      // RNEA body forces
-  std::vector<Matrix6> Yc;   // CRBA composite inertias / ABA articulated inertias
+  std::vector<Inertia> Ycrb; // CRBA composite rigid-body inertias
+  std::vector<Matrix6> Yc;   // ABA articulated inertias
   std::vector<Force> pA;     // ABA bias forces
   std::vector<Matrix6x> U;   // ABA: Y S
   std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>> Dinv;

@@ -66,6 +66,9 @@ struct SE3 {
     out.tail<3>() = R.transpose() * (f.tail<3>() - t.cross(f.head<3>()));
     return out;
   }
+  // A child-frame spatial inertia matrix (6x6, symmetric) seen in the parent
+  // frame: F Y F^T with F the matrix of act_force (spatial.cpp).
+  Matrix6 act_inertia(const Matrix6& Y) const;
   // 6x6 matrix of act_motion.
   Matrix6 action() const {
     Matrix6 X = Matrix6::Zero();
@@ -122,6 +125,18 @@ struct Inertia {
     return out;
   }
   double kinetic_energy(const Motion& v) const { return 0.5 * v.dot((*this) * v); }
+  // Both bodies as one rigid body (same frame): masses add, the centre of
+  // mass is their mean, the rotational inertias add by the parallel-axis rule.
+  Inertia& operator+=(const Inertia& o) {
+    const double m = mass + o.mass;
+    const Vector3 c = (mass * com + o.mass * o.com) / m;
+    const Vector3 d1 = com - c, d2 = o.com - c;
+    I_com += o.I_com + mass * (d1.squaredNorm() * Matrix3::Identity() - d1 * d1.transpose()) +
+             o.mass * (d2.squaredNorm() * Matrix3::Identity() - d2 * d2.transpose());
+    mass = m;
+    com = c;
+    return *this;
+  }
 };
 
 // Exponential and logarithm maps of SO(3) and SE(3), as Pinocchio defines them.
