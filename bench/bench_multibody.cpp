@@ -1,4 +1,4 @@
-// RNEA, CRBA, ABA and forward kinematics on a model read from a file.
+// RNEA, CRBA, ABA, nonlinear effects and forward kinematics on a model read from a file.
 //
 //   bench_multibody [benchmark flags] MODEL_FILE [STATE_FILE]
 //
@@ -76,6 +76,11 @@ void BM_aba(benchmark::State& st) {
   Data d(s.model);
   run(st, [&] { benchmark::DoNotOptimize(aba(s.model, d, s.q, s.v, s.a).data()); });
 }
+void BM_nonlinear_effects(benchmark::State& st) {
+  const Setup& s = *g_setup;
+  Data d(s.model);
+  run(st, [&] { benchmark::DoNotOptimize(nonlinear_effects(s.model, d, s.q, s.v).data()); });
+}
 void BM_forward_kinematics(benchmark::State& st) {
   const Setup& s = *g_setup;
   Data d(s.model);
@@ -87,6 +92,7 @@ void BM_forward_kinematics(benchmark::State& st) {
 BENCHMARK(BM_rnea);
 BENCHMARK(BM_crba);
 BENCHMARK(BM_aba);
+BENCHMARK(BM_nonlinear_effects);
 BENCHMARK(BM_forward_kinematics);
 }  // namespace
 

@@ -194,6 +194,7 @@ Data::Data(const Model& model)
       u(model.nbodies()),
       a_gf(model.nbodies(), Motion::Zero()),
       tau(VectorX::Zero(model.nv)),
+      zero_v(VectorX::Zero(model.nv)),
       M(MatrixX::Zero(model.nv, model.nv)),
       ddq(VectorX::Zero(model.nv)) {
   for (int i = 0; i < model.nbodies(); ++i) {

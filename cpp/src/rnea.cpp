@@ -23,7 +23,7 @@ const VectorX& rnea(const Model& model, Data& data, const VectorX& q, const Vect
 
 const VectorX& nonlinear_effects(const Model& model, Data& data, const VectorX& q,
                                  const VectorX& v) {
-  return rnea(model, data, q, v, VectorX::Zero(model.nv));
+  return rnea(model, data, q, v, data.zero_v);
 }
 
 }  // namespace alexcore

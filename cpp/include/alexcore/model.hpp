@@ -91,6 +91,7 @@ struct Data {
   std::vector<Motion> a_gf;  // ABA: acceleration with gravity folded in
 
   VectorX tau;  // rnea output
+  VectorX zero_v;  // nv zeros: nonlinear_effects' acceleration, without allocating
   MatrixX M;    // crba output (full symmetric)
   VectorX ddq;  // aba output
 };
