@@ -101,6 +101,11 @@ def main(argv=None) -> int:
 
     py = {}
     for name, f_ac, f_pin in python_calls(model, data, pm, pd, q, v, a):
+        r_ac, r_pin = f_ac(), f_pin()
+        if r_ac is not None:   # the same computation on both sides (Pinocchio's crba fills the upper triangle)
+            r_pin = np.triu(r_pin) + np.triu(r_pin, 1).T if name == "crba" else r_pin
+            if not np.allclose(r_ac, r_pin, rtol=1e-9, atol=1e-9):
+                raise SystemExit(f"{name}: alexcore and Pinocchio disagree; not timing different things")
         t_ac, t_pin = [], []
         for _ in range(args.repeats):   # interleaved, so that load changes hit both alike
             t_ac.append(best_time(f_ac, args.number, 1))
