@@ -1,6 +1,7 @@
 #include "alexcore/model.hpp"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include <Eigen/Eigenvalues>
@@ -11,6 +12,13 @@ namespace {
 struct JointDims {
   int nq, nv;
 };
+// The axis scaled to unit length; one already unit to rounding is kept as it
+// is, so that a serialized model reads back bit for bit.
+Vector3 unit(const Vector3& axis) {
+  const double n = axis.norm();
+  return std::abs(n - 1.0) <= 4 * std::numeric_limits<double>::epsilon() ? axis : Vector3(axis / n);
+}
+
 JointDims dims(JointType type) {
   switch (type) {
     case JointType::Fixed: return {0, 0};
@@ -117,12 +125,12 @@ int ModelBuilder::add_body(const std::string& name, const std::string& parent, J
   if (needs_axis) {
     if (!axis.allFinite() || axis.norm() < 1e-12)
       throw ModelError("body '" + name + "': joint axis is zero or not finite");
-    j.axis = axis.normalized();
+    j.axis = unit(axis);
   }
   if (type == JointType::Universal) {
     if (!axis2.allFinite() || axis2.norm() < 1e-12)
       throw ModelError("body '" + name + "': second joint axis is zero or not finite");
-    j.axis2 = axis2.normalized();
+    j.axis2 = unit(axis2);
     if (std::abs(j.axis.dot(j.axis2)) > 1e-9)
       throw ModelError("body '" + name + "': universal joint axes must be orthogonal");
   }
@@ -178,6 +186,7 @@ Data::Data(const Model& model)
       a(model.nbodies(), Motion::Zero()),
       cJ(model.nbodies(), Motion::Zero()),
       f(model.nbodies(), Force::Zero()),
+      Ycrb(model.nbodies()),
       Yc(model.nbodies(), Matrix6::Zero()),
       pA(model.nbodies(), Force::Zero()),
       U(model.nbodies()),
@@ -185,6 +194,7 @@ Data::Data(const Model& model)
       u(model.nbodies()),
       a_gf(model.nbodies(), Motion::Zero()),
       tau(VectorX::Zero(model.nv)),
+      zero_v(VectorX::Zero(model.nv)),
       M(MatrixX::Zero(model.nv, model.nv)),
       ddq(VectorX::Zero(model.nv)) {
   for (int i = 0; i < model.nbodies(); ++i) {

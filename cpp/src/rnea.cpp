@@ -8,13 +8,13 @@ const VectorX& rnea(const Model& model, Data& data, const VectorX& q, const Vect
   return rnea_from_kinematics(model, data, q, v, a, fext);
 }
 
-const VectorX& rnea_from_kinematics(const Model& model, Data& data, const VectorX& q, const VectorX& v,
+const VectorX& rnea_from_kinematics(const Model& model, Data& data, const VectorX& /*q*/, const VectorX& /*v*/,
                                     const VectorX& a, const std::vector<Force>* fext) {
+  // The acceleration pass of forward kinematics: data.cJ already holds the
+  // velocity-product accelerations of (q, v).
   for (int i = 0; i < model.nbodies(); ++i) {
     const Joint& j = model.joints[i];
-    const Motion vJ = data.S[i] * v.segment(j.idx_v, j.nv);
-    data.cJ[i] = joint_bias(j, q, v);
-    data.a[i] = data.S[i] * a.segment(j.idx_v, j.nv) + data.cJ[i] + cross_motion(data.v[i], vJ);
+    data.a[i] = joint_motion(j, data.S[i], a) + data.cJ[i];
     if (j.parent >= 0) data.a[i] += data.liMi[i].act_inv_motion(data.a[j.parent]);
   }
   Motion g_world = Motion::Zero();
@@ -27,7 +27,7 @@ const VectorX& rnea_from_kinematics(const Model& model, Data& data, const Vector
   }
   for (int i = model.nbodies() - 1; i >= 0; --i) {
     const Joint& j = model.joints[i];
-    data.tau.segment(j.idx_v, j.nv) = data.S[i].transpose() * data.f[i];
+    joint_project(j, data.S[i], data.f[i], data.tau);
     if (j.parent >= 0) data.f[j.parent] += data.liMi[i].act_force(data.f[i]);
   }
   return data.tau;
@@ -35,7 +35,7 @@ const VectorX& rnea_from_kinematics(const Model& model, Data& data, const Vector
 
 const VectorX& nonlinear_effects(const Model& model, Data& data, const VectorX& q,
                                  const VectorX& v) {
-  return rnea(model, data, q, v, VectorX::Zero(model.nv));
+  return rnea(model, data, q, v, data.zero_v);
 }
 
 }  // namespace alexcore

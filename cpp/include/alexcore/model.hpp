@@ -80,9 +80,10 @@ struct Data {
   std::vector<Matrix6x> S;   // motion subspace, body frame
   std::vector<Motion> v;     // spatial velocity, body frame
   std::vector<Motion> a;     // spatial acceleration, body frame (gravity not included)
-  std::vector<Motion> cJ;    // joint bias acceleration
+  std::vector<Motion> cJ;    // velocity-product acceleration S_dot v + v x (S v), body frame
   std::vector<Force> f;      // RNEA body forces
-  std::vector<Matrix6> Yc;   // CRBA composite inertias / ABA articulated inertias
+  std::vector<Inertia> Ycrb; // CRBA composite rigid-body inertias
+  std::vector<Matrix6> Yc;   // ABA articulated inertias
   std::vector<Force> pA;     // ABA bias forces
   std::vector<Matrix6x> U;   // ABA: Y S
   std::vector<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>> Dinv;
@@ -90,6 +91,7 @@ struct Data {
   std::vector<Motion> a_gf;  // ABA: acceleration with gravity folded in
 
   VectorX tau;  // rnea output
+  VectorX zero_v;  // nv zeros: nonlinear_effects' acceleration, without allocating
   MatrixX M;    // crba output (full symmetric)
   VectorX ddq;  // aba output
 };
