@@ -190,9 +190,9 @@ def test_bad_constraints_are_named():
 def test_failures_raise_with_time_and_reason():
     desc = ac.alex_system()
     with pytest.raises(ac.SimulationError, match="wall-clock budget"):
-        desc.simulate(np.arange(0.0, 500.0, 0.02), max_wall_s=0.05)
+        desc.simulate(np.arange(0.0, 500.0, 0.02), params=NO_AERO, max_wall_s=0.002)
     with pytest.raises(ac.SimulationError, match=r"at t = .* step budget of 100 steps"):
-        desc.simulate(np.arange(0.0, 50.0, 0.02), max_steps=100)
+        desc.simulate(np.arange(0.0, 50.0, 0.02), params=NO_AERO, max_steps=100)
 
     held = held_alex()
     calls = []
