@@ -7,3 +7,4 @@ void bind_multibody(nanobind::module_& m);
 void bind_system(nanobind::module_& m);
 void bind_equilibrium(nanobind::module_& m);
 void bind_reconstruction(nanobind::module_& m);
+void bind_sensors(nanobind::module_& m);

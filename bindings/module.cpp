@@ -15,4 +15,5 @@ NB_MODULE(_core, m) {
   bind_system(m);
   bind_equilibrium(m);
   bind_reconstruction(m);
+  bind_sensors(m);
 }

@@ -33,3 +33,11 @@ Model.create_data = lambda self: Data(self)
 Model.to_mjcf = lambda self, path=None, **kw: to_mjcf(self, path, **kw)
 
 __all__ = [n for n in dir() if not n.startswith("_")]
+
+# Sensor model and Dryden turbulence (docs/sensors.md).
+from ._core import CameraModel, SensorConfig, dryden_scales, measure
+from .sensors import (SENSOR_CHANNELS, camera_model, measure_trajectory, measurement_effects, record_meta_template,
+                      sensor_config, sensor_table, turbulence_series, video_dropouts)
+__all__ += ["CameraModel", "SensorConfig", "dryden_scales", "measure", "SENSOR_CHANNELS", "camera_model",
+            "measure_trajectory", "measurement_effects", "record_meta_template", "sensor_config", "sensor_table",
+            "turbulence_series", "video_dropouts"]
