@@ -1,7 +1,8 @@
 """The sensor model in Python, for the tests and the benchmark: the same
 definitions as cpp/src/sensors.cpp (docs/sensors.md), written independently on
 alexcore's kinematics bindings, numpy and the OpenCV camera model of
-alexcore.camera (IPPE + Levenberg-Marquardt PnP)."""
+alexcore.camera (IPPE + Levenberg-Marquardt PnP, when the true camera is not
+the calibrated one; else the true relative pose, as the definition says)."""
 import numpy as np
 
 import alexcore as ac
@@ -40,6 +41,8 @@ def measure_trajectory(model, cfg, Q, V, A):
         p_rel = R_cap.T @ (ac.point_position(data, cfg.canopy, cfg.canopy_cg) - p_cap)
         uv = true.project(p_rel + markers @ R_rel.T)
         y[18:26] = uv.ravel()
-        fix = cal.canopy_pose_from_pixels(uv, markers)
-        y[15:18] = fix.p_rel[0] - cfg.xm_ref, fix.p_rel[1] - cfg.ym_ref, np.arctan2(fix.R_rel[1, 0], fix.R_rel[0, 0])
+        if not cfg.camera == cfg.camera_true:   # what a tracker derives from the pixels
+            fix = cal.canopy_pose_from_pixels(uv, markers)
+            R_rel, p_rel = fix.R_rel, fix.p_rel
+        y[15:18] = p_rel[0] - cfg.xm_ref, p_rel[1] - cfg.ym_ref, np.arctan2(R_rel[1, 0], R_rel[0, 0])
     return out
