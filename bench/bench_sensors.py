@@ -13,9 +13,7 @@ difference between the two.
 
     PYTHONPATH=python:tests python3 bench/bench_sensors.py [N]
 """
-import statistics
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -24,16 +22,8 @@ import alexcore as ac
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import reference_sensors as reference  # noqa: E402
+from bench_reconstruction import median_time  # noqa: E402  (this script's folder is on sys.path)
 from test_sensors import random_states  # noqa: E402
-
-
-def median_time(fn, repeats):
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
 
 
 def main():
