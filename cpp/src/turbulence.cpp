@@ -14,6 +14,7 @@ namespace alexcore {
 namespace {
 
 constexpr double kFoot = 0.3048;
+constexpr double kTwoPi = 6.283185307179586;
 
 // Standard normal numbers from the engine's raw bits: the same on every platform
 // (up to the last bit of log, sin and cos).
@@ -28,7 +29,7 @@ class Gaussian {
     // u1 in (0, 1], u2 in [0, 1), 53 random bits each.
     const double u1 = (static_cast<double>(engine_() >> 11) + 1.0) * 0x1.0p-53;
     const double u2 = static_cast<double>(engine_() >> 11) * 0x1.0p-53;
-    const double r = std::sqrt(-2.0 * std::log(u1)), a = 2.0 * M_PI * u2;
+    const double r = std::sqrt(-2.0 * std::log(u1)), a = kTwoPi * u2;
     spare_ = r * std::sin(a);
     has_spare_ = true;
     return r * std::cos(a);
