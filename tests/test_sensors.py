@@ -98,6 +98,27 @@ def test_gps_from_origin_and_ground_velocity_ned(desc, meta):
     assert [y["vn"], y["ve"], y["vd"]] == pytest.approx(R @ v_body, abs=1e-12)
 
 
+def test_simulated_motion_is_consistent_with_the_derivatives_of_the_channels(meta):
+    """On a DAE simulation of the ALEX rig (gravity, no aerodynamics): the accelerometer is
+    d/dt of the GPS velocity (R f + g), the velocity d/dt of the position, the gyro R^T dR/dt."""
+    sd = ac.alex_system()
+    v0 = np.zeros(sd.model.nv)
+    v0[0:3], v0[3:6] = (10.0, 0.0, 5.0), (0.2, -0.1, 0.3)
+    t = np.linspace(0.0, 1.0, 1001)
+    res = sd.simulate(t, v0=v0, rtol=1e-8)
+    c = dict(zip(ac.SENSOR_CHANNELS, ac.measure_trajectory(sd, res.q, res.v, res.vdot, meta).T))
+    ddt = lambda x: (x[2:] - x[:-2]) / (2 * (t[1] - t[0]))
+    pos, vel = (np.c_[c[a], c[b], c[d]] for a, b, d in [("x_n", "y_e", "z_d"), ("vn", "ve", "vd")])
+    R = Rotation.from_euler("ZYX", np.c_[c["psi"], c["theta"], c["phi"]]).as_matrix()
+    acc = np.einsum("nij,nj->ni", R, np.c_[c["ax"], c["ay"], c["az"]]) + np.asarray(sd.model.gravity)
+    # Falling, the capsule feels only the rig's pull (about 0.2 m/s^2): f must hold to far better.
+    assert 0.05 < np.abs(np.c_[c["ax"], c["ay"], c["az"]]).max() < 1.0
+    assert np.abs(ddt(vel) - acc[1:-1]).max() < 1e-3
+    assert np.abs(ddt(pos) - vel[1:-1]).max() < 1e-5
+    W = np.einsum("nji,njk->nik", R[1:-1], ddt(R))
+    assert np.abs(np.c_[W[:, 2, 1], W[:, 0, 2], W[:, 1, 0]] - np.c_[c["p"], c["q"], c["r"]][1:-1]).max() < 5e-5
+
+
 def test_imu_bias_adds_to_gyro_and_accelerometer(desc, meta, rng):
     Q, V, A = random_states(desc.model, rng, 5)
     clean = ac.measure_trajectory(desc, Q, V, A, meta)
