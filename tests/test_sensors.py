@@ -4,6 +4,7 @@ import json
 import numpy as np
 import pytest
 from scipy import signal
+from scipy.integrate import trapezoid
 from scipy.spatial.transform import Rotation
 
 import alexcore as ac
@@ -338,6 +339,18 @@ def dryden_psd_hz(f, sigma, L, V, lateral):
     else:
         phi = sigma**2 * T / np.pi * (1 + 3 * (T * w) ** 2) / (1 + (T * w) ** 2) ** 2
     return 2 * np.pi * phi
+
+
+def test_dryden_psd_and_its_figure(tmp_path):
+    f = np.logspace(-4, 1, 50)
+    for lateral in (False, True):
+        assert np.allclose(ac.dryden_psd(f, 0.8, 300.0, 10.0, lateral), dryden_psd_hz(f, 0.8, 300.0, 10.0, lateral))
+    # One-sided over f: the integral is sigma^2.
+    for lateral in (False, True):
+        x = np.logspace(-7, 3, 200001)
+        assert trapezoid(dryden_psd_hz(x, 0.8, 300.0, 10.0, lateral), x) == pytest.approx(0.64, rel=2e-3)
+    png = ac.plot_turbulence_spectra(tmp_path / "psd.png", duration=2.0e4)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 def test_dryden_series_has_the_variance_and_the_spectrum():

@@ -36,8 +36,9 @@ __all__ = [n for n in dir() if not n.startswith("_")]
 
 # Sensor model and Dryden turbulence (docs/sensors.md).
 from ._core import CameraModel, SensorConfig, dryden_scales, measure
-from .sensors import (SENSOR_CHANNELS, camera_model, measure_trajectory, measurement_effects, record_meta_template,
-                      sensor_config, sensor_table, turbulence_series, video_dropouts)
+from .sensors import (SENSOR_CHANNELS, camera_model, dryden_psd, measure_trajectory, measurement_effects,
+                      plot_turbulence_spectra, record_meta_template, sensor_config, sensor_table, turbulence_series,
+                      video_dropouts)
 __all__ += ["CameraModel", "SensorConfig", "dryden_scales", "measure", "SENSOR_CHANNELS", "camera_model",
             "measure_trajectory", "measurement_effects", "record_meta_template", "sensor_config", "sensor_table",
-            "turbulence_series", "video_dropouts"]
+            "turbulence_series", "video_dropouts", "dryden_psd", "plot_turbulence_spectra"]
