@@ -8,3 +8,4 @@ void bind_system(nanobind::module_& m);
 void bind_equilibrium(nanobind::module_& m);
 void bind_reconstruction(nanobind::module_& m);
 void bind_serialization(nanobind::module_& m);
+void bind_sensors(nanobind::module_& m);

@@ -16,4 +16,5 @@ NB_MODULE(_core, m) {
   bind_equilibrium(m);
   bind_reconstruction(m);
   bind_serialization(m);
+  bind_sensors(m);
 }

@@ -34,18 +34,21 @@ from .effects import (Effect, EffectError, EffectRangeWarning, effect_library, m
 from .flightsim import simulate_record, write_simulation
 from .studies import run_study
 
+# Model files in the C++ text format (serialize_model): Model.save / Model.load.
+from ._core import deserialize_model, read_model_file, serialize_model
+from .model import load_model_text, save_model_text
+
+# Sensor model and Dryden turbulence (docs/sensors.md).
+from ._core import CameraModel, SensorConfig, dryden_scales, measure
+from .sensors import (SENSOR_CHANNELS, camera_model, dryden_psd, measure_trajectory, plot_turbulence_spectra,
+                      record_meta_template, sensor_config, sensor_table, turbulence_series, video_dropouts)
+
 __version__ = "0.1.0"
 
 # Pinocchio-style conveniences on the C++ Model.
 Model.create_data = lambda self: Data(self)
 Model.to_mjcf = lambda self, path=None, **kw: to_mjcf(self, path, **kw)
-
-__all__ = [n for n in dir() if not n.startswith("_")]
-
-# Model files in the C++ text format (serialize_model): Model.save / Model.load.
-from ._core import deserialize_model, read_model_file, serialize_model  # noqa: E402
-from .model import load_model_text, save_model_text  # noqa: E402
-
 Model.save = lambda self, path: save_model_text(self, path)
 Model.load = staticmethod(load_model_text)
+
 __all__ = [n for n in dir() if not n.startswith("_")]
