@@ -152,3 +152,23 @@ def test_unknown_effect_and_parameter_are_named():
         Flight.build(effects=[{"name": "actuator_lag", "params": {"tau": 0.3}}])
     with pytest.raises(ValueError, match="unknown parameter 'Cxyz'"):
         Flight.build(params={"Cxyz": 1.0})
+
+
+def test_every_sensor_channel_matches_the_truth_simulator_to_the_noise(tmp_path):
+    """alexcore simulate --inputs dev_nominal_train: every channel differs from
+    the record by about sqrt(2) x its noise (both carry independent noise).
+    Measured ratios rms / (sqrt(2) sigma): 0.95-1.07 for all 26 channels but
+    xm, ym (0.74: the record's pose noise is below its stated 0.02 m)."""
+    from conftest import SHARED
+    from alexcore.cli import main
+    out = tmp_path / "sim"
+    assert main(["simulate", "--inputs", str(SHARED / "flight-data/dev/dev_nominal_train"), "--out", str(out)]) == 0
+    sim, rec = ac.read_record(out), ac.read_record(SHARED / "flight-data/dev/dev_nominal_train")
+    for c in ac.SENSOR_CHANNELS:
+        x, y = sim.data[c].values, rec.data[c].values
+        ok = ~np.isnan(x) & ~np.isnan(y)
+        d = x[ok] - y[ok]
+        if c in ("phi", "psi", "psi_rel"):
+            d = np.angle(np.exp(1j * d))
+        ratio = np.sqrt(np.mean(d**2)) / (np.sqrt(2) * rec.noise_std[c])
+        assert ratio < 1.25, (c, ratio)
