@@ -1,0 +1,47 @@
+// One flight record as the estimator sees it: the parameters being fitted ->
+// trim at the record's first commands -> the DAE along the record's inputs ->
+// the sensor model -> the record's channels. All in C++: no Python in the
+// fit's inner loop.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "alexcore/dae.hpp"
+#include "alexcore/estimation/output_simulator.hpp"
+#include "alexcore/sensors.hpp"
+
+namespace alexcore {
+
+struct FlightRecordSetup {
+  std::shared_ptr<const System> system;
+  VectorX parameters;           // all parameter values; the fitted ones are overwritten
+  std::vector<int> fitted;      // indices into parameters, in theta order
+  InputTable inputs;            // commands (and gusts) along the record
+  State x0;                     // initial state (a trim); the guess when retrim is on
+  bool retrim = true;           // re-solve the glide trim for every trial theta
+  VectorX t_out;                // the record's sample times
+  SensorConfig sensors;
+  std::vector<int> channels;    // indices into sensor_channel_names()
+  SimulationOptions options;
+};
+
+class FlightOutputSimulator : public OutputSimulator {
+ public:
+  explicit FlightOutputSimulator(FlightRecordSetup setup);
+  int n_parameters() const override { return static_cast<int>(s_.fitted.size()); }
+  int n_samples() const override { return static_cast<int>(s_.t_out.size()); }
+  int n_outputs() const override { return static_cast<int>(s_.channels.size()); }
+  void simulate(const VectorX& theta, MatrixX& Y) override;
+  std::unique_ptr<OutputSimulator> clone() const override;
+  // The trajectory of the last simulate (for reports and plots).
+  const Trajectory& last_trajectory() const { return last_; }
+  // Initial state for theta: the trim (if retrim) or x0.
+  State initial_state(const VectorX& p) const;
+
+ private:
+  FlightRecordSetup s_;
+  Trajectory last_;
+};
+
+}  // namespace alexcore
