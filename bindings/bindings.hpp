@@ -4,3 +4,4 @@
 #include <nanobind/nanobind.h>
 
 void bind_multibody(nanobind::module_& m);
+void bind_estimation(nanobind::module_& m);

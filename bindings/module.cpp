@@ -9,4 +9,5 @@ NB_MODULE(_core, m) {
   nb::exception<alexcore::ModelError>(m, "ModelError", PyExc_ValueError);
   nb::exception<alexcore::SimulationError>(m, "SimulationError", PyExc_RuntimeError);
   bind_multibody(m);
+  bind_estimation(m);
 }

@@ -16,4 +16,7 @@ __version__ = "0.1.0"
 Model.create_data = lambda self: Data(self)
 Model.to_mjcf = lambda self, path=None, **kw: to_mjcf(self, path, **kw)
 
+# Parameter estimation (output error, filter error) of state-space models.
+from .estimation import Estimate, FitResult, Parameters, StateSpaceModel, fit
+
 __all__ = [n for n in dir() if not n.startswith("_")]

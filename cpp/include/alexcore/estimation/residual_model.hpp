@@ -1,0 +1,41 @@
+// The weighted residual vector r(theta) that the Gauss-Newton / Levenberg-
+// Marquardt machinery minimises (1/2 |r|^2), with the noise-covariance
+// relaxation hooks shared by the output-error and filter-error methods.
+#pragma once
+
+#include <memory>
+
+#include "alexcore/spatial.hpp"
+
+namespace alexcore {
+
+class ResidualModel {
+ public:
+  virtual ~ResidualModel() = default;
+  virtual int n_parameters() const = 0;
+  virtual int n_residuals() const = 0;
+  // The first n_information_residuals() rows are whitened measurement residuals
+  // (their Jacobian gives the Fisher information); later rows are penalty terms.
+  virtual int n_information_residuals() const { return n_residuals(); }
+  // false when the trial cannot be evaluated (e.g. the simulation diverges).
+  virtual bool residuals(const VectorX& theta, VectorX& r) = 0;
+  // Analytic Jacobian dr/dtheta if available; false = use finite differences.
+  virtual bool jacobian(const VectorX& theta, VectorX& r, MatrixX& J) {
+    (void)theta; (void)r; (void)J;
+    return false;
+  }
+  // An independent copy for parallel finite differences; nullptr = serial.
+  virtual std::unique_ptr<ResidualModel> clone() const { return nullptr; }
+};
+
+// A residual model whose weights come from noise covariances estimated
+// alternately with theta (relaxation).
+class LikelihoodModel : public ResidualModel {
+ public:
+  // Re-estimates the noise covariances at theta (no-op when they are fixed).
+  virtual void update_noise(const VectorX& theta) = 0;
+  // Negative log-likelihood (without the 2*pi constant) = 1/2 |r|^2 + offset.
+  virtual double cost_offset() const = 0;
+};
+
+}  // namespace alexcore

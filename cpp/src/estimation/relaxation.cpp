@@ -1,0 +1,246 @@
+#include <cmath>
+#include <exception>
+#include <sstream>
+
+#include <ceres/ceres.h>
+
+#include "alexcore/estimation/estimator.hpp"
+#include "alexcore/model.hpp"
+
+namespace alexcore {
+
+namespace {
+std::string parameter_name(const EstimatorOptions& o, int i) {
+  if (static_cast<int>(o.parameter_names.size()) > i) return o.parameter_names[i];
+  return "theta[" + std::to_string(i) + "]";
+}
+
+// The whole residual vector as one Ceres cost function; Jacobian from the
+// model's sensitivities or by finite differences over clones of the model.
+class ModelCost final : public ceres::CostFunction {
+ public:
+  ModelCost(ResidualModel& model, const EstimatorOptions& options, const VectorX& scale)
+      : model_(model), options_(options), scale_(scale) {
+    set_num_residuals(model.n_residuals());
+    mutable_parameter_block_sizes()->push_back(model.n_parameters());
+    for (int i = 1; i < options.n_threads; ++i) {
+      auto c = model.clone();
+      if (!c) {
+        clones_.clear();
+        break;
+      }
+      clones_.push_back(std::move(c));
+    }
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    if (error) return false;
+    try {
+      const VectorX theta = Eigen::Map<const VectorX>(parameters[0], model_.n_parameters());
+      VectorX r;
+      if (jacobians && jacobians[0]) {
+        MatrixX J;
+        if (!jacobian(theta, r, J)) return false;
+        Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+            jacobians[0], J.rows(), J.cols()) = J;
+      } else if (!evaluate(theta, r)) {
+        return false;
+      }
+      Eigen::Map<VectorX>(residuals, r.size()) = r;
+      return true;
+    } catch (...) {
+      error = std::current_exception();
+      return false;
+    }
+  }
+
+  // r and dr/dtheta at theta; false if not evaluable.
+  bool jacobian(const VectorX& theta, VectorX& r, MatrixX& J) const {
+    if (options_.use_sensitivities && model_.jacobian(theta, r, J)) return r.allFinite() && J.allFinite();
+    if (!evaluate(theta, r)) return false;
+    return residual_jacobian(model_, clones_, theta, r, options_, scale_, J) && J.allFinite();
+  }
+
+  // Ceres evaluates the accepted point twice (without, then with the Jacobian): reuse r.
+  bool evaluate(const VectorX& theta, VectorX& r) const {
+    if (last_theta_.size() == theta.size() && last_theta_ == theta) {
+      r = last_r_;
+      return true;
+    }
+    if (!model_.residuals(theta, r) || !r.allFinite()) return false;
+    last_theta_ = theta;
+    last_r_ = r;
+    return true;
+  }
+
+  mutable std::exception_ptr error;
+
+ private:
+  ResidualModel& model_;
+  const EstimatorOptions& options_;
+  const VectorX& scale_;
+  mutable std::vector<std::unique_ptr<ResidualModel>> clones_;
+  mutable VectorX last_theta_, last_r_;
+};
+
+class ProgressRelay final : public ceres::IterationCallback {
+ public:
+  ProgressRelay(const ModelCost& cost, const VectorX& theta, double offset, int outer,
+                const ProgressCallback& progress, EstimationResult& result)
+      : cost_(cost), theta_(theta), offset_(offset), outer_(outer), progress_(progress), result_(result) {}
+
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    if (cost_.error) return ceres::SOLVER_ABORT;
+    if (s.iteration > 0) ++result_.iterations;
+    IterationInfo info;
+    info.outer = outer_;
+    info.iteration = result_.iterations;
+    info.cost = s.cost + offset_;
+    info.step_norm = s.step_norm;
+    info.step_accepted = s.step_is_successful;
+    info.theta = theta_;
+    result_.history.push_back(info);
+    if (progress_) {
+      try {
+        progress_(info);
+      } catch (...) {
+        error = std::current_exception();
+        return ceres::SOLVER_ABORT;
+      }
+    }
+    return ceres::SOLVER_CONTINUE;
+  }
+  std::exception_ptr error;
+
+ private:
+  const ModelCost& cost_;
+  const VectorX& theta_;
+  double offset_;
+  int outer_;
+  const ProgressCallback& progress_;
+  EstimationResult& result_;
+};
+
+void check_bounds(const VectorX& theta0, const EstimatorOptions& o) {
+  const int n = static_cast<int>(theta0.size());
+  if ((o.lower.size() && o.lower.size() != n) || (o.upper.size() && o.upper.size() != n))
+    throw ModelError("bounds must have one entry per estimated parameter (" + std::to_string(n) + ")");
+  for (int i = 0; i < n; ++i) {
+    const double lo = o.lower.size() ? o.lower[i] : -INFINITY;
+    const double hi = o.upper.size() ? o.upper[i] : INFINITY;
+    if (!std::isfinite(theta0[i]))
+      throw ModelError("start value of " + parameter_name(o, i) + " is not finite");
+    if (!(lo <= theta0[i] && theta0[i] <= hi)) {
+      std::ostringstream m;
+      m << "start value of " << parameter_name(o, i) << " (" << theta0[i]
+        << ") is outside its bounds [" << lo << ", " << hi << "]";
+      throw ModelError(m.str());
+    }
+  }
+}
+}  // namespace
+
+EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& theta0,
+                                        const EstimatorOptions& options,
+                                        const ProgressCallback& progress) {
+  const int n = model.n_parameters();
+  if (theta0.size() != n)
+    throw ModelError("theta0 has " + std::to_string(theta0.size()) + " entries, the model estimates " +
+                     std::to_string(n));
+  check_bounds(theta0, options);
+  VectorX scale(n);
+  for (int i = 0; i < n; ++i)
+    scale[i] = options.parameter_scale.size() == n ? std::abs(options.parameter_scale[i])
+                                                   : std::max(std::abs(theta0[i]), 1e-3);
+
+  EstimationResult result;
+  result.theta0 = theta0;
+  VectorX theta = theta0, r;
+  if (!model.residuals(theta, r))
+    throw SimulationError("the model cannot be evaluated at the start values (the simulation diverges)");
+  model.update_noise(theta);
+  if (!model.residuals(theta, r))
+    throw SimulationError("the model cannot be evaluated at the start values (the simulation diverges)");
+  result.cost_initial = 0.5 * r.squaredNorm() + model.cost_offset();
+  double previous = result.cost_initial;
+  result.cost = previous;
+
+  for (int outer = 0; outer < options.max_outer_iterations; ++outer) {
+    result.outer_iterations = outer + 1;
+    ceres::Problem::Options po;
+    po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(po);
+    ModelCost cost(model, options, scale);
+    problem.AddResidualBlock(&cost, nullptr, theta.data());
+    for (int i = 0; i < n; ++i) {
+      if (options.lower.size() && std::isfinite(options.lower[i]))
+        problem.SetParameterLowerBound(theta.data(), i, options.lower[i]);
+      if (options.upper.size() && std::isfinite(options.upper[i]))
+        problem.SetParameterUpperBound(theta.data(), i, options.upper[i]);
+    }
+    ProgressRelay relay(cost, theta, model.cost_offset(), outer, progress, result);
+    ceres::Solver::Options so;
+    so.minimizer_type = ceres::TRUST_REGION;
+    so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+    so.linear_solver_type = ceres::DENSE_QR;
+    so.max_num_iterations = options.max_iterations;
+    so.function_tolerance = 0.1 * options.tolerance;
+    so.parameter_tolerance = 1e-10;
+    so.gradient_tolerance = 1e-12;
+    so.logging_type = ceres::SILENT;
+    so.update_state_every_iteration = true;
+    so.callbacks.push_back(&relay);
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    if (cost.error) std::rethrow_exception(cost.error);
+    if (relay.error) std::rethrow_exception(relay.error);
+    if (summary.termination_type == ceres::FAILURE || summary.termination_type == ceres::USER_FAILURE) {
+      result.warnings.push_back("Levenberg-Marquardt stopped: " + summary.message);
+      break;
+    }
+    model.update_noise(theta);
+    if (!model.residuals(theta, r)) throw SimulationError("the model cannot be evaluated at the estimate");
+    result.cost = 0.5 * r.squaredNorm() + model.cost_offset();
+    const bool settled = std::abs(previous - result.cost) <= options.tolerance * std::max(1.0, std::abs(result.cost));
+    previous = result.cost;
+    if (settled && summary.termination_type == ceres::CONVERGENCE) {
+      result.converged = true;
+      break;
+    }
+  }
+  result.theta = theta;
+  result.message = result.converged ? "converged" : "not converged after " +
+                                                        std::to_string(result.outer_iterations) +
+                                                        " noise updates";
+  if (!result.converged) result.warnings.push_back(result.message);
+
+  // Cramer-Rao bounds from the whitened measurement residuals at the estimate.
+  ModelCost cost(model, options, scale);
+  MatrixX J;
+  if (!cost.jacobian(theta, r, J)) throw SimulationError("the Jacobian cannot be evaluated at the estimate");
+  result.cramer_rao = cramer_rao(J.topRows(model.n_information_residuals()), options.rank_tolerance,
+                                 options.correlation_threshold);
+  const CramerRao& cr = result.cramer_rao;
+  if (cr.rank_deficient) {
+    std::string names;
+    for (int i : cr.unidentifiable) names += (names.empty() ? "" : ", ") + parameter_name(options, i);
+    result.warnings.push_back("information matrix is rank deficient (rank " + std::to_string(cr.rank) +
+                              " of " + std::to_string(n) + "): not identifiable: " + names);
+  }
+  for (const CorrelatedPair& p : cr.highly_correlated) {
+    std::ostringstream m;
+    m << "highly correlated: " << parameter_name(options, p.i) << " and " << parameter_name(options, p.j)
+      << " (r = " << p.r << ")";
+    result.warnings.push_back(m.str());
+  }
+  for (int i = 0; i < n; ++i) {
+    if (options.lower.size() && theta[i] <= options.lower[i])
+      result.warnings.push_back(parameter_name(options, i) + " is at its lower bound");
+    if (options.upper.size() && theta[i] >= options.upper[i])
+      result.warnings.push_back(parameter_name(options, i) + " is at its upper bound");
+  }
+  return result;
+}
+
+}  // namespace alexcore
