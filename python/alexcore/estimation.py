@@ -33,32 +33,20 @@ METHODS = ("output-error", "filter-error")
 class Parameters(Mapping):
     """All parameters of a model by name, as passed to ``f`` and ``h`` (``p["a"]`` or ``p.a``)."""
 
-    __slots__ = ("_values", "_index")
-
-    def __init__(self, index, values):
-        object.__setattr__(self, "_index", index)
-        object.__setattr__(self, "_values", values)
+    def __init__(self, names, values):
+        self.__dict__.update(zip(names, values))   # plain attributes: p.a is a dictionary look-up
 
     def __getitem__(self, name):
-        return self._values[self._index[name]]
-
-    def __getattr__(self, name):
-        try:
-            return self._values[self._index[name]]
-        except KeyError:
-            raise AttributeError(f"model has no parameter {name!r}") from None
-
-    def __setattr__(self, name, value):
-        raise AttributeError("model parameters are read-only inside f and h")
+        return self.__dict__[name]
 
     def __iter__(self):
-        return iter(self._index)
+        return iter(self.__dict__)
 
     def __len__(self):
-        return len(self._index)
+        return len(self.__dict__)
 
     def __repr__(self):
-        return "Parameters(" + ", ".join(f"{k}={self[k]:.6g}" for k in self._index) + ")"
+        return "Parameters(" + ", ".join(f"{k}={v:.6g}" for k, v in self.__dict__.items()) + ")"
 
 
 class StateSpaceModel:
@@ -97,13 +85,22 @@ class StateSpaceModel:
 
     def system(self):
         """The C++ StateSpaceSystem that calls back into f and h."""
-        index, f, h = self._index, self.f, self.h
+        names, f, h = list(self.parameters), self.f, self.h
+        cache = {}
+
+        def view(p):
+            # p changes once per simulation, not per call: build its view once.
+            key = p.tobytes()
+            if key not in cache:
+                cache.clear()
+                cache[key] = Parameters(names, p.tolist())
+            return cache[key]
 
         def fw(t, x, u, p):
-            return np.asarray(f(t, x, u, Parameters(index, p.tolist())), dtype=float).ravel()
+            return np.asarray(f(t, x, u, view(p)), dtype=float).ravel()
 
         def hw(t, x, u, p):
-            return np.asarray(h(t, x, u, Parameters(index, p.tolist())), dtype=float).ravel()
+            return np.asarray(h(t, x, u, view(p)), dtype=float).ravel()
 
         return _core.CallbackStateSpaceSystem(len(self.states), len(self.inputs), len(self.outputs),
                                               len(self.parameters), fw, hw)

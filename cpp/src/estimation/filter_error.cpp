@@ -13,8 +13,9 @@ struct FilterErrorData {
   MatrixX Y_measured;
   VectorX p, x0;
   std::vector<int> free_parameters, noisy_states;
-  VectorX R;  // diagonal measurement-noise variances
-  bool estimate_R = true;
+  VectorX R;                   // fixed measurement-noise variances (estimate_R = false)
+  bool estimate_R = true;      // then theta ends with ln R_jj, one per output channel
+  VectorX log_R_min;           // lower bounds of ln R_jj: keep ln det S_k - sum ln R_min >= 0
   IntegrationOptions integration;
   int n_valid = 0;             // valid (sample, channel) entries = whitened innovation rows
   std::vector<int> logdet_row; // per sample: row of its ln det S penalty, -1 if no valid channel
@@ -24,7 +25,6 @@ struct FilterErrorData {
 // What one pass of the filter leaves besides the residual vector.
 struct FilterPass {
   MatrixX innovations, predicted;  // N x ny (innovations NaN where missing)
-  VectorX R_sum, R_count;          // a-posteriori R estimate: sum of eps^2 + (C P C^T)_jj
 };
 
 class FilterErrorLikelihood final : public LikelihoodModel {
@@ -32,8 +32,11 @@ class FilterErrorLikelihood final : public LikelihoodModel {
   FilterErrorLikelihood(std::shared_ptr<StateSpaceSystem> system, std::shared_ptr<FilterErrorData> data)
       : sys_(std::move(system)), d_(std::move(data)) {}
 
-  int n_parameters() const override {
+  int n_information_parameters() const override {
     return static_cast<int>(d_->free_parameters.size() + d_->noisy_states.size());
+  }
+  int n_parameters() const override {
+    return n_information_parameters() + (d_->estimate_R ? static_cast<int>(d_->Y_measured.cols()) : 0);
   }
   int n_residuals() const override { return d_->n_rows; }
   int n_information_residuals() const override { return d_->n_valid; }
@@ -46,26 +49,25 @@ class FilterErrorLikelihood final : public LikelihoodModel {
     return std::make_unique<FilterErrorLikelihood>(std::shared_ptr<StateSpaceSystem>(std::move(s)), d_);
   }
 
-  void update_noise(const VectorX& theta) override {
-    if (!d_->estimate_R) return;
-    FilterPass pass;
-    if (!run(theta, nullptr, &pass)) throw SimulationError("the filter diverges at the current estimate");
-    for (int j = 0; j < d_->R.size(); ++j)
-      if (pass.R_count[j] > 0) d_->R[j] = std::max(pass.R_sum[j] / pass.R_count[j], 1e-14);
-  }
+  // R is part of theta (Gauss-Newton on all noise parameters at once): nothing to relax.
+  void update_noise(const VectorX&) override {}
 
   double cost_offset() const override {
     double c = 0.0;
     for (int j = 0; j < d_->Y_measured.cols(); ++j)
       for (int k = 0; k < d_->Y_measured.rows(); ++k)
-        if (std::isfinite(d_->Y_measured(k, j))) c += 0.5 * std::log(d_->R[j]);
+        if (std::isfinite(d_->Y_measured(k, j))) c += 0.5 * d_->log_R_min[j];
     return c;
+  }
+
+  VectorX noise_variances(const VectorX& theta) const {
+    return d_->estimate_R ? VectorX(theta.tail(d_->Y_measured.cols()).array().exp()) : d_->R;
   }
 
   // The extended Kalman filter over the record. Residual layout: whitened
   // innovations L^-1 nu_k (S_k = L L^T) for every sample, then one
-  // sqrt(ln det S_k - ln det R) per sample, so that 1/2 |r|^2 + offset is the
-  // negative log-likelihood.
+  // sqrt(ln det S_k - sum ln R_min) per sample, so that 1/2 |r|^2 + offset is
+  // the negative log-likelihood.
   bool run(const VectorX& theta, VectorX* r, FilterPass* pass) {
     const FilterErrorData& d = *d_;
     const int N = static_cast<int>(d.record.t.size()), nx = sys_->n_states(), ny = sys_->n_outputs();
@@ -73,32 +75,34 @@ class FilterErrorLikelihood final : public LikelihoodModel {
     VectorX p = d.p, q = VectorX::Zero(nx);
     for (int i = 0; i < np; ++i) p[d.free_parameters[i]] = theta[i];
     for (size_t i = 0; i < d.noisy_states.size(); ++i) q[d.noisy_states[i]] = theta[np + i] * theta[np + i];
+    const VectorX R = noise_variances(theta);
     if (r) r->setZero(d.n_rows);
     if (pass) {
       pass->innovations = MatrixX::Constant(N, ny, std::numeric_limits<double>::quiet_NaN());
       pass->predicted.resize(N, ny);
-      pass->R_sum = VectorX::Zero(ny);
-      pass->R_count = VectorX::Zero(ny);
     }
-    VectorX x = d.x0, xi, y, yi;
-    MatrixX P = MatrixX::Zero(nx, nx), Phi(nx, nx), C(ny, nx);
+    VectorX x = d.x0, xi, y, yi, xdot, xdoti;
+    MatrixX P = MatrixX::Zero(nx, nx), A(nx, nx), C(ny, nx);
+    const MatrixX I = MatrixX::Identity(nx, nx);
     int row = 0;
     try {
       for (int k = 0; k < N; ++k) {
         if (k > 0) {
-          // Prediction: state by the integrator, covariance by its numerical linearisation.
-          const double dt = d.record.t[k] - d.record.t[k - 1];
+          // Prediction: the state by the integrator; its transition matrix is what RK4
+          // gives for the system linearised about the estimate (4th-order Taylor series).
+          const double t0 = d.record.t[k - 1], dt = d.record.t[k] - t0;
           const VectorX u0 = d.record.U.row(k - 1).transpose(), u1 = d.record.U.row(k).transpose();
-          VectorX xp = x;
-          propagate_state(*sys_, d.record.t[k - 1], dt, u0, u1, p, d.integration, xp);
+          sys_->derivatives(t0, x, u0, p, xdot);
           for (int i = 0; i < nx; ++i) {
             const double h = 1e-7 * (1.0 + std::abs(x[i]));
             xi = x;
             xi[i] += h;
-            propagate_state(*sys_, d.record.t[k - 1], dt, u0, u1, p, d.integration, xi);
-            Phi.col(i) = (xi - xp) / h;
+            sys_->derivatives(t0, xi, u0, p, xdoti);
+            A.col(i) = (xdoti - xdot) / h;
           }
-          x = xp;
+          const MatrixX Adt = A * dt;
+          const MatrixX Phi = I + Adt * (I + Adt / 2.0 * (I + Adt / 3.0 * (I + Adt / 4.0)));
+          propagate_state(*sys_, t0, dt, u0, u1, p, d.integration, x);
           // Process noise over the interval by the trapezoidal rule.
           const MatrixX PhiQ = Phi * q.asDiagonal();
           P = Phi * P * Phi.transpose() + 0.5 * dt * (PhiQ * Phi.transpose() + MatrixX(q.asDiagonal()));
@@ -123,37 +127,30 @@ class FilterErrorLikelihood final : public LikelihoodModel {
         if (m == 0) continue;
         MatrixX Cv(m, nx);
         VectorX nu(m), Rv(m);
+        double log_R_min = 0.0;
         for (int a = 0; a < m; ++a) {
           Cv.row(a) = C.row(valid[a]);
           nu[a] = d.Y_measured(k, valid[a]) - y[valid[a]];
-          Rv[a] = d.R[valid[a]];
+          Rv[a] = R[valid[a]];
+          log_R_min += d.log_R_min[valid[a]];
         }
         MatrixX S = Cv * P * Cv.transpose();
         S.diagonal() += Rv;
         Eigen::LLT<MatrixX> llt(S);
         if (llt.info() != Eigen::Success || !nu.allFinite()) return false;
         const MatrixX K = llt.solve(Cv * P).transpose();  // P C^T S^-1 (P, S symmetric)
-        const VectorX Sinv_nu = llt.solve(nu);
         x += K * nu;
-        const MatrixX IKC = MatrixX::Identity(nx, nx) - K * Cv;
-        P = IKC * P * IKC.transpose() + K * Rv.asDiagonal() * K.transpose();
+        const MatrixX IKC = I - K * Cv;
+        P = IKC * P * IKC.transpose() + K * Rv.asDiagonal() * K.transpose();  // Joseph form
         if (r) {
           r->segment(row, m) = llt.matrixL().solve(nu);
           double logdet = 0.0;
-          for (int a = 0; a < m; ++a) logdet += 2.0 * std::log(llt.matrixL()(a, a)) - std::log(Rv[a]);
-          (*r)[d.logdet_row[k]] = std::sqrt(std::max(logdet, 0.0));
+          for (int a = 0; a < m; ++a) logdet += 2.0 * std::log(llt.matrixL()(a, a));
+          (*r)[d.logdet_row[k]] = std::sqrt(std::max(logdet - log_R_min, 0.0));
         }
         row += m;
-        if (pass) {
-          // A-posteriori residual eps = (I - C K) nu = R S^-1 nu and C P+ C^T: their sum estimates R.
-          const MatrixX CPC = Cv * P * Cv.transpose();
-          for (int a = 0; a < m; ++a) {
-            const double eps = Rv[a] * Sinv_nu[a];
-            pass->innovations(k, valid[a]) = nu[a];
-            pass->R_sum[valid[a]] += eps * eps + CPC(a, a);
-            pass->R_count[valid[a]] += 1;
-          }
-        }
+        if (pass)
+          for (int a = 0; a < m; ++a) pass->innovations(k, valid[a]) = nu[a];
       }
     } catch (const SimulationError&) {
       return false;
@@ -213,25 +210,28 @@ EstimationResult estimate_filter_error(std::shared_ptr<StateSpaceSystem> system,
   }
 
   // Start values: R and F from an output-error simulation at the start values.
-  VectorX p0 = p;
   MatrixX Ysim, X;
-  simulate_state_space(*system, record, p0, x0, options.integration, Ysim, &X);
+  simulate_state_space(*system, record, p, x0, options.integration, Ysim, &X);
+  VectorX R0(ny);
   if (options.R.size()) {
     if (options.R.size() != ny || !(options.R.array() > 0.0).all())
       throw ModelError("R must hold one positive variance per output channel");
-    d->R = options.R;
+    R0 = options.R;
   } else {
     if (!options.estimate_R) throw ModelError("a fixed R (estimate_R = false) must be given");
-    d->R.resize(ny);
     for (int j = 0; j < ny; ++j) {
-      double s = 0.0;
+      double s = 0.0, sy = 0.0;
       int n = 0;
       for (int k = 0; k < N; ++k)
-        if (std::isfinite(Y_measured(k, j))) s += std::pow(Y_measured(k, j) - Ysim(k, j), 2), ++n;
-      d->R[j] = std::max(s / n, 1e-14);
+        if (std::isfinite(Y_measured(k, j))) s += std::pow(Y_measured(k, j) - Ysim(k, j), 2), sy += std::pow(Y_measured(k, j), 2), ++n;
+      R0[j] = std::max(s / n, 1e-12 * std::max(sy / n, 1e-300));
     }
   }
-  VectorX theta0(np + nq);
+  d->R = R0;
+  // ln R may go 8 decades below its start (the output-error residuals overstate it).
+  d->log_R_min = (R0.array().log() - 8.0 * std::log(10.0)).matrix();
+  const int nr = options.estimate_R ? ny : 0;
+  VectorX theta0(np + nq + nr);
   for (int i = 0; i < np; ++i) theta0[i] = p[free_parameters[i]];
   const double dt_mean = (record.t[N - 1] - record.t[0]) / (N - 1);
   for (int i = 0; i < nq; ++i) {
@@ -245,19 +245,38 @@ EstimationResult estimate_filter_error(std::shared_ptr<StateSpaceSystem> system,
       theta0[np + i] = std::max(0.1 * sd / std::sqrt(dt_mean), 1e-6);
     }
   }
+  if (nr) theta0.tail(nr) = R0.array().log().matrix();
   FilterErrorOptions opt = options;
-  if (opt.lower.size() == 0) opt.lower = VectorX::Constant(np + nq, -INFINITY);
-  if (opt.upper.size() == 0) opt.upper = VectorX::Constant(np + nq, INFINITY);
-  if (opt.lower.size() == np + nq)
-    for (int i = 0; i < nq; ++i) opt.lower[np + i] = std::max(opt.lower[np + i], 0.0);
+  const int nt = np + nq + nr;
+  auto extend = [&](VectorX v, double fill) {
+    if (v.size() == 0) v = VectorX::Constant(np + nq, fill);
+    if (v.size() != np + nq) throw ModelError("bounds must have one entry per estimated parameter and process-noise std");
+    VectorX e(nt);
+    e << v, VectorX::Constant(nr, fill);
+    return e;
+  };
+  opt.lower = extend(options.lower, -INFINITY);
+  opt.upper = extend(options.upper, INFINITY);
+  for (int i = 0; i < nq; ++i) opt.lower[np + i] = std::max(opt.lower[np + i], 0.0);
+  for (int j = 0; j < nr; ++j) {
+    opt.lower[np + nq + j] = d->log_R_min[j];
+    opt.upper[np + nq + j] = theta0[np + nq + j] + 2.0 * std::log(10.0);
+  }
+  if (!opt.parameter_names.empty())
+    for (int j = 0; j < nr; ++j)
+      opt.parameter_names.push_back("ln R." + (static_cast<int>(options.output_names.size()) > j ? options.output_names[j] : std::to_string(j)));
 
   FilterErrorLikelihood model(system, d);
   EstimationResult result = estimate_by_relaxation(model, theta0, opt, progress);
   FilterPass pass;
   model.run(result.theta, nullptr, &pass);
-  result.R = d->R.asDiagonal();
+  result.R = model.noise_variances(result.theta).asDiagonal();
   result.process_noise = VectorX::Zero(nx);
   for (int i = 0; i < nq; ++i) result.process_noise[d->noisy_states[i]] = result.theta[np + i];
+  // Report theta = [p(free), F]; R is in result.R.
+  result.theta = result.theta.head(np + nq).eval();
+  result.theta0 = result.theta0.head(np + nq).eval();
+  for (IterationInfo& h : result.history) h.theta = h.theta.head(np + nq).eval();
   result.residuals = pass.innovations;
   result.Y_model = pass.predicted;
   for (int j = 0; j < ny; ++j)

@@ -56,10 +56,24 @@ class ModelCost final : public ceres::CostFunction {
   }
 
   // r and dr/dtheta at theta; false if not evaluable.
+  // Ceres asks for the Jacobian at the same point more than once: reuse it.
   bool jacobian(const VectorX& theta, VectorX& r, MatrixX& J) const {
-    if (options_.use_sensitivities && model_.jacobian(theta, r, J)) return r.allFinite() && J.allFinite();
-    if (!evaluate(theta, r)) return false;
-    return residual_jacobian(model_, clones_, theta, r, options_, scale_, J) && J.allFinite();
+    if (last_J_theta_.size() == theta.size() && last_J_theta_ == theta) {
+      r = last_J_r_;
+      J = last_J_;
+      return true;
+    }
+    bool ok;
+    if (options_.use_sensitivities && model_.jacobian(theta, r, J))
+      ok = r.allFinite() && J.allFinite();
+    else
+      ok = evaluate(theta, r) && residual_jacobian(model_, clones_, theta, r, options_, scale_, J) && J.allFinite();
+    if (ok) {
+      last_J_theta_ = theta;
+      last_J_r_ = r;
+      last_J_ = J;
+    }
+    return ok;
   }
 
   // Ceres evaluates the accepted point twice (without, then with the Jacobian): reuse r.
@@ -81,14 +95,16 @@ class ModelCost final : public ceres::CostFunction {
   const EstimatorOptions& options_;
   const VectorX& scale_;
   mutable std::vector<std::unique_ptr<ResidualModel>> clones_;
-  mutable VectorX last_theta_, last_r_;
+  mutable VectorX last_theta_, last_r_, last_J_theta_, last_J_r_;
+  mutable MatrixX last_J_;
 };
 
 class ProgressRelay final : public ceres::IterationCallback {
  public:
-  ProgressRelay(const ModelCost& cost, const VectorX& theta, double offset, int outer,
+  ProgressRelay(const ModelCost& cost, const VectorX& theta, double offset, int outer, double tolerance,
                 const ProgressCallback& progress, EstimationResult& result)
-      : cost_(cost), theta_(theta), offset_(offset), outer_(outer), progress_(progress), result_(result) {}
+      : cost_(cost), theta_(theta), offset_(offset), outer_(outer), tolerance_(tolerance), progress_(progress),
+        result_(result) {}
 
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
     if (cost_.error) return ceres::SOLVER_ABORT;
@@ -109,6 +125,11 @@ class ProgressRelay final : public ceres::IterationCallback {
         return ceres::SOLVER_ABORT;
       }
     }
+    // Converged when an accepted step changes the negative log-likelihood by less than
+    // the tolerance (Ceres' own test is relative to 1/2|r|^2, which has an offset here).
+    if (s.iteration > 0 && s.step_is_successful &&
+        std::abs(s.cost_change) <= tolerance_ * std::max(1.0, std::abs(info.cost)))
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
     return ceres::SOLVER_CONTINUE;
   }
   std::exception_ptr error;
@@ -118,6 +139,7 @@ class ProgressRelay final : public ceres::IterationCallback {
   const VectorX& theta_;
   double offset_;
   int outer_;
+  double tolerance_;
   const ProgressCallback& progress_;
   EstimationResult& result_;
 };
@@ -166,6 +188,7 @@ EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& t
   double previous = result.cost_initial;
   result.cost = previous;
 
+  std::string last_run;
   for (int outer = 0; outer < options.max_outer_iterations; ++outer) {
     result.outer_iterations = outer + 1;
     ceres::Problem::Options po;
@@ -179,20 +202,22 @@ EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& t
       if (options.upper.size() && std::isfinite(options.upper[i]))
         problem.SetParameterUpperBound(theta.data(), i, options.upper[i]);
     }
-    ProgressRelay relay(cost, theta, model.cost_offset(), outer, progress, result);
+    ProgressRelay relay(cost, theta, model.cost_offset(), outer, 0.1 * options.tolerance, progress, result);
     ceres::Solver::Options so;
     so.minimizer_type = ceres::TRUST_REGION;
     so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
     so.linear_solver_type = ceres::DENSE_QR;
     so.max_num_iterations = options.max_iterations;
-    so.function_tolerance = 0.1 * options.tolerance;
+    so.function_tolerance = 1e-15;
     so.parameter_tolerance = 1e-10;
     so.gradient_tolerance = 1e-12;
     so.logging_type = ceres::SILENT;
     so.update_state_every_iteration = true;
+    so.max_num_line_search_step_size_iterations = 0;  // no projected line search (a Jacobian per trial) at bounds
     so.callbacks.push_back(&relay);
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
+    last_run = summary.message;
     if (cost.error) std::rethrow_exception(cost.error);
     if (relay.error) std::rethrow_exception(relay.error);
     if (summary.termination_type == ceres::FAILURE || summary.termination_type == ceres::USER_FAILURE) {
@@ -204,29 +229,33 @@ EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& t
     result.cost = 0.5 * r.squaredNorm() + model.cost_offset();
     const bool settled = std::abs(previous - result.cost) <= options.tolerance * std::max(1.0, std::abs(result.cost));
     previous = result.cost;
-    if (settled && summary.termination_type == ceres::CONVERGENCE) {
+    if (settled && (summary.termination_type == ceres::CONVERGENCE ||
+                    summary.termination_type == ceres::USER_SUCCESS)) {
       result.converged = true;
       break;
     }
   }
   result.theta = theta;
-  result.message = result.converged ? "converged" : "not converged after " +
-                                                        std::to_string(result.outer_iterations) +
-                                                        " noise updates";
+  result.message = (result.converged ? "converged" : "not converged after " +
+                                                         std::to_string(result.outer_iterations) +
+                                                         " noise updates") +
+                   " (last Levenberg-Marquardt run: " + last_run + ")";
   if (!result.converged) result.warnings.push_back(result.message);
 
   // Cramer-Rao bounds from the whitened measurement residuals at the estimate.
   ModelCost cost(model, options, scale);
   MatrixX J;
   if (!cost.jacobian(theta, r, J)) throw SimulationError("the Jacobian cannot be evaluated at the estimate");
-  result.cramer_rao = cramer_rao(J.topRows(model.n_information_residuals()), options.rank_tolerance,
+  result.cramer_rao = cramer_rao(J.topLeftCorner(model.n_information_residuals(), model.n_information_parameters()),
+                                 options.rank_tolerance,
                                  options.correlation_threshold);
   const CramerRao& cr = result.cramer_rao;
   if (cr.rank_deficient) {
     std::string names;
     for (int i : cr.unidentifiable) names += (names.empty() ? "" : ", ") + parameter_name(options, i);
     result.warnings.push_back("information matrix is rank deficient (rank " + std::to_string(cr.rank) +
-                              " of " + std::to_string(n) + "): not identifiable: " + names);
+                              " of " + std::to_string(model.n_information_parameters()) +
+                              "): not identifiable: " + names);
   }
   for (const CorrelatedPair& p : cr.highly_correlated) {
     std::ostringstream m;
@@ -234,7 +263,7 @@ EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& t
       << " (r = " << p.r << ")";
     result.warnings.push_back(m.str());
   }
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < model.n_information_parameters(); ++i) {
     if (options.lower.size() && theta[i] <= options.lower[i])
       result.warnings.push_back(parameter_name(options, i) + " is at its lower bound");
     if (options.upper.size() && theta[i] >= options.upper[i])

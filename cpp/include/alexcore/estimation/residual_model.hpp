@@ -17,6 +17,9 @@ class ResidualModel {
   // The first n_information_residuals() rows are whitened measurement residuals
   // (their Jacobian gives the Fisher information); later rows are penalty terms.
   virtual int n_information_residuals() const { return n_residuals(); }
+  // Likewise the first n_information_parameters() entries of theta are the
+  // reported parameters; later ones (noise parameters) are nuisance.
+  virtual int n_information_parameters() const { return n_parameters(); }
   // false when the trial cannot be evaluated (e.g. the simulation diverges).
   virtual bool residuals(const VectorX& theta, VectorX& r) = 0;
   // Analytic Jacobian dr/dtheta if available; false = use finite differences.

@@ -1,0 +1,187 @@
+// A C++ linear state-space model recovered by output error (serial and with
+// parallel finite differences over clones), over two stacked records, and by
+// filter error with process noise; Cramer-Rao rank handling; chi-square.
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "alexcore/estimation/filter_error.hpp"
+#include "alexcore/estimation/output_error.hpp"
+#include "alexcore/estimation/stacked_simulator.hpp"
+#include "alexcore/estimation/state_space.hpp"
+
+using namespace alexcore;
+
+namespace {
+// Short-period motion: x = [alpha, q], u = [elevator], y = [alpha, q, qdot];
+// p = [Za, Ma, Mq, Mde].
+class ShortPeriod final : public StateSpaceSystem {
+ public:
+  int n_states() const override { return 2; }
+  int n_inputs() const override { return 1; }
+  int n_outputs() const override { return 3; }
+  int n_parameters() const override { return 4; }
+  void derivatives(double, const VectorX& x, const VectorX& u, const VectorX& p, VectorX& xdot) override {
+    xdot.resize(2);
+    xdot << p[0] * x[0] + x[1], p[1] * x[0] + p[2] * x[1] + p[3] * u[0];
+  }
+  void outputs(double t, const VectorX& x, const VectorX& u, const VectorX& p, VectorX& y) override {
+    VectorX xdot;
+    derivatives(t, x, u, p, xdot);
+    y.resize(3);
+    y << x[0], x[1], xdot[1];
+  }
+  std::unique_ptr<StateSpaceSystem> clone() const override { return std::make_unique<ShortPeriod>(); }
+};
+
+const VectorX kTrue = (VectorX(4) << -1.2, -4.0, -1.5, -6.0).finished();
+const VectorX kNoise = (VectorX(3) << 2e-3, 4e-3, 2e-2).finished();
+
+StateSpaceRecord doublet(double amplitude) {
+  StateSpaceRecord r;
+  const int N = 400;
+  r.t = VectorX::LinSpaced(N, 0.0, 0.05 * (N - 1));
+  r.U = MatrixX::Zero(N, 1);
+  for (int k = 0; k < N; ++k) {
+    const double t = r.t[k];
+    r.U(k, 0) = (t > 1.0 && t < 2.0) ? amplitude : (t >= 2.0 && t < 3.0) ? -amplitude : 0.0;
+  }
+  return r;
+}
+
+MatrixX measure(const StateSpaceRecord& rec, unsigned seed, const VectorX& x0 = VectorX::Zero(2)) {
+  ShortPeriod sys;
+  MatrixX Y;
+  simulate_state_space(sys, rec, kTrue, x0, {}, Y);
+  std::mt19937 gen(seed);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int k = 0; k < Y.rows(); ++k)
+    for (int j = 0; j < Y.cols(); ++j) Y(k, j) += kNoise[j] * n(gen);
+  return Y;
+}
+
+void expect_recovered(const EstimationResult& r) {
+  ASSERT_TRUE(r.converged) << r.message;
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_LT(std::abs(r.theta[i] - kTrue[i]), 4.0 * r.cramer_rao.std[i]) << "parameter " << i;
+    EXPECT_GT(r.cramer_rao.std[i], 0.0);
+  }
+  EXPECT_LT(r.cost, r.cost_initial);
+  EXPECT_FALSE(r.cramer_rao.rank_deficient);
+}
+}  // namespace
+
+TEST(OutputError, RecoversShortPeriodDerivativesSerialAndParallel) {
+  const StateSpaceRecord rec = doublet(0.05);
+  const MatrixX Y = measure(rec, 7);
+  const VectorX theta0 = 1.3 * kTrue;
+  EstimationResult results[2];
+  for (int threads : {1, 2}) {
+    StateSpaceSimulator sim(std::make_shared<ShortPeriod>(), rec, theta0, VectorX::Zero(2), {0, 1, 2, 3}, {});
+    OutputErrorOptions o;
+    o.n_threads = threads;
+    int calls = 0;
+    results[threads - 1] = estimate_output_error(sim, Y, theta0, o, [&](const IterationInfo&) { ++calls; });
+    expect_recovered(results[threads - 1]);
+    EXPECT_GT(calls, 2);
+  }
+  // Parallel finite differences compute the same thing.
+  EXPECT_LT((results[0].theta - results[1].theta).norm(), 1e-8 * results[0].theta.norm());
+  for (int j = 0; j < 3; ++j) EXPECT_NEAR(std::sqrt(results[0].R(j, j)), kNoise[j], 0.15 * kNoise[j]);
+}
+
+TEST(OutputError, StackedRecordsSharedParametersAndPerRecordInitialState) {
+  auto sys = std::make_shared<ShortPeriod>();
+  const StateSpaceRecord a = doublet(0.05), b = doublet(-0.03);
+  const VectorX theta0 = 1.2 * kTrue;
+  // Record b starts from alpha = 0.02, estimated per record.
+  const MatrixX Yb = measure(b, 3, (VectorX(2) << 0.02, 0.0).finished());
+  StackedSimulator stacked(4 + 2);  // shared derivatives, alpha0 of each record
+  stacked.add_record(std::make_shared<StateSpaceSimulator>(sys, a, theta0, VectorX::Zero(2), std::vector<int>{0, 1, 2, 3},
+                                                           std::vector<int>{0}), {0, 1, 2, 3, 4});
+  stacked.add_record(std::make_shared<StateSpaceSimulator>(sys, b, theta0, VectorX::Zero(2), std::vector<int>{0, 1, 2, 3},
+                                                           std::vector<int>{0}), {0, 1, 2, 3, 5});
+  MatrixX Y(stacked.n_samples(), 3);
+  Y << measure(a, 11), Yb;
+  Y(10, 1) = NAN;  // a missing sample is skipped
+  VectorX t0(6);
+  t0 << theta0, 0.0, 0.0;
+  OutputErrorOptions o;
+  o.lower = VectorX::Constant(6, -20.0);
+  o.upper = VectorX::Constant(6, 20.0);
+  EstimationResult r = estimate_output_error(stacked, Y, t0, o);
+  expect_recovered(r);
+  EXPECT_NEAR(r.theta[5], 0.02, 4.0 * r.cramer_rao.std[5]);
+  EXPECT_NEAR(r.theta[4], 0.0, 4.0 * r.cramer_rao.std[4]);
+  EXPECT_TRUE(std::isnan(r.residuals(10, 1)));
+  EXPECT_EQ(r.channels[1].n, stacked.n_samples() - 1);
+}
+
+TEST(OutputError, StartOutsideBoundsAndEmptyChannelAreModelErrors) {
+  const StateSpaceRecord rec = doublet(0.05);
+  MatrixX Y = measure(rec, 1);
+  StateSpaceSimulator sim(std::make_shared<ShortPeriod>(), rec, kTrue, VectorX::Zero(2), {0, 1, 2, 3}, {});
+  OutputErrorOptions o;
+  o.lower = VectorX::Constant(4, 0.0);
+  EXPECT_THROW(estimate_output_error(sim, Y, kTrue, o), ModelError);
+  Y.col(2).setConstant(NAN);
+  EXPECT_THROW(estimate_output_error(sim, Y, kTrue, OutputErrorOptions{}), ModelError);
+}
+
+TEST(FilterError, RecoversDerivativesUnderProcessNoise) {
+  StateSpaceRecord rec = doublet(0.05);
+  // Turbulence: white process noise on q, integrated with the same RK4 steps.
+  ShortPeriod sys;
+  std::mt19937 gen(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const double Fq = 0.02, dt = 0.05;
+  MatrixX Y(rec.t.size(), 3);
+  VectorX x = VectorX::Zero(2), y;
+  for (int k = 0; k < rec.t.size(); ++k) {
+    if (k > 0) {
+      propagate_state(sys, rec.t[k - 1], dt, rec.U.row(k - 1).transpose(), rec.U.row(k).transpose(), kTrue, {}, x);
+      x[1] += Fq * std::sqrt(dt) * n(gen);
+    }
+    sys.outputs(rec.t[k], x, rec.U.row(k).transpose(), kTrue, y);
+    for (int j = 0; j < 3; ++j) Y(k, j) = y[j] + kNoise[j] * n(gen);
+  }
+  FilterErrorOptions o;
+  o.process_noise_states = {1};
+  EstimationResult r = estimate_filter_error(std::make_shared<ShortPeriod>(), rec, Y, 1.2 * kTrue, VectorX::Zero(2),
+                                             {0, 1, 2, 3}, o);
+  expect_recovered(r);
+  EXPECT_NEAR(r.process_noise[1], Fq, 0.5 * Fq);
+  EXPECT_EQ(r.process_noise[0], 0.0);
+}
+
+TEST(CramerRao, RankDeficientInformationIsFlaggedNotInverted) {
+  MatrixX J(50, 3);
+  for (int i = 0; i < 50; ++i) J.row(i) << std::sin(0.1 * i), 2.0 * std::sin(0.1 * i), std::cos(0.3 * i);
+  const CramerRao cr = cramer_rao(J, 1e-8, 0.9);
+  EXPECT_TRUE(cr.rank_deficient);
+  EXPECT_EQ(cr.rank, 2);
+  EXPECT_TRUE(std::isinf(cr.std[0]) && std::isinf(cr.std[1]));
+  EXPECT_TRUE(std::isfinite(cr.std[2]) && cr.std[2] > 0.0);
+  ASSERT_EQ(cr.highly_correlated.size(), 1u);
+  EXPECT_GT(std::abs(cr.highly_correlated[0].r), 0.99);
+}
+
+TEST(Statistics, ChiSquareSurvivalAndWhiteness) {
+  EXPECT_NEAR(chi_square_sf(3.841458820694124, 1), 0.05, 1e-9);
+  EXPECT_NEAR(chi_square_sf(31.410432844230918, 20), 0.05, 1e-9);
+  std::mt19937 gen(2);
+  std::normal_distribution<double> n(0.0, 1.0);
+  VectorX white(2000), coloured(2000), zero = VectorX::Zero(2000);
+  double c = 0.0;
+  for (int k = 0; k < 2000; ++k) {
+    white[k] = n(gen);
+    c = 0.9 * c + white[k];
+    coloured[k] = c;
+  }
+  const ChannelStatistics w = channel_statistics(white, white, zero, 20);
+  const ChannelStatistics s = channel_statistics(coloured, coloured, zero, 20);
+  EXPECT_GT(w.ljung_box_p, 0.001);
+  EXPECT_LT(s.ljung_box_p, 1e-10);
+  EXPECT_NEAR(s.autocorrelation[0], 0.9, 0.05);
+  EXPECT_NEAR(w.theil, 1.0, 1e-12);  // model output zero: Theil's U is 1
+}
