@@ -213,7 +213,6 @@ EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& t
     so.gradient_tolerance = 1e-12;
     so.logging_type = ceres::SILENT;
     so.update_state_every_iteration = true;
-    so.max_num_line_search_step_size_iterations = 0;  // no projected line search (a Jacobian per trial) at bounds
     so.callbacks.push_back(&relay);
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);

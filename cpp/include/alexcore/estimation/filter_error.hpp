@@ -1,12 +1,15 @@
 // Filter-error maximum-likelihood estimation for state-space models with
 // process noise: dx/dt = f(x, u, p) + F w, y = h(x, u, p) + v, w, v white,
 // F = diag(process-noise std), R = diag(measurement-noise variance).
-// An extended Kalman filter (time-varying gain; state transition by the same
-// RK4 integrator, linearised numerically about the current estimate) gives
-// innovations nu_k with covariance S_k; theta = [p(free), F(noisy states)]
-// minimises L = 1/2 sum_k (nu_k^T S_k^-1 nu_k + ln det S_k) by Levenberg-
-// Marquardt with R fixed; R is then updated from the a-posteriori residuals,
-// R = mean(eps eps^T + C P C^T) (diagonal), until L settles.
+// An extended Kalman filter (time-varying gain; the state predicted by the same
+// RK4 integrator, the covariance by the system linearised numerically about the
+// current estimate) gives innovations nu_k with covariance S_k; Levenberg-
+// Marquardt minimises the exact negative log-likelihood
+//   L = 1/2 sum_k (nu_k^T S_k^-1 nu_k + ln det S_k)
+// over theta = [p(free), F(noisy states), ln R_jj] at once (the ln det S_k
+// terms enter as residuals sqrt(ln det S_k - sum ln R_min)). Estimating R
+// jointly rather than by relaxation avoids the slow fixed-point iteration of
+// R when the measurement noise is small against the process noise.
 #pragma once
 
 #include "alexcore/estimation/estimator.hpp"
@@ -23,7 +26,7 @@ struct FilterErrorOptions : EstimatorOptions {
 };
 
 // theta0 = p(free_parameters) start values (the others are taken from p).
-// The result's theta is [p(free), F(noisy states)], std and correlation likewise.
+// The result's theta is [p(free), F(noisy states)], std and correlation likewise; R is result.R.
 EstimationResult estimate_filter_error(std::shared_ptr<StateSpaceSystem> system,
                                        const StateSpaceRecord& record, const MatrixX& Y_measured,
                                        const VectorX& p, const VectorX& x0,
