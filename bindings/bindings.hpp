@@ -9,3 +9,4 @@ void bind_equilibrium(nanobind::module_& m);
 void bind_reconstruction(nanobind::module_& m);
 void bind_serialization(nanobind::module_& m);
 void bind_sensors(nanobind::module_& m);
+void bind_estimation(nanobind::module_& m);

@@ -17,4 +17,5 @@ NB_MODULE(_core, m) {
   bind_reconstruction(m);
   bind_serialization(m);
   bind_sensors(m);
+  bind_estimation(m);
 }

@@ -51,4 +51,7 @@ Model.to_mjcf = lambda self, path=None, **kw: to_mjcf(self, path, **kw)
 Model.save = lambda self, path: save_model_text(self, path)
 Model.load = staticmethod(load_model_text)
 
+# Parameter estimation (output error, filter error) of state-space models.
+from .estimation import Estimate, FitResult, Parameters, StateSpaceModel, fit
+
 __all__ = [n for n in dir() if not n.startswith("_")]
