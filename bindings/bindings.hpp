@@ -4,6 +4,7 @@
 #include <nanobind/nanobind.h>
 
 void bind_multibody(nanobind::module_& m);
+void bind_flight(nanobind::module_& m);
 void bind_system(nanobind::module_& m);
 void bind_equilibrium(nanobind::module_& m);
 void bind_reconstruction(nanobind::module_& m);

@@ -18,4 +18,5 @@ NB_MODULE(_core, m) {
   bind_serialization(m);
   bind_sensors(m);
   bind_estimation(m);
+  bind_flight(m);  // needs the estimator's and the sensors' types
 }

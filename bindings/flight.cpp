@@ -1,0 +1,30 @@
+#include <nanobind/eigen/dense.h>
+#include <nanobind/stl/shared_ptr.h>
+#include <nanobind/stl/vector.h>
+
+#include "alexcore/flight_simulator.hpp"
+#include "bindings.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+using namespace alexcore;
+
+void bind_flight(nb::module_& m) {
+  nb::class_<FlightOutputSimulator, OutputSimulator>(m, "FlightOutputSimulator",
+      "One flight record for the estimator: theta -> trim -> DAE along the record's inputs -> sensor channels.")
+      .def("__init__", [](FlightOutputSimulator* self, const System& system, const VectorX& parameters,
+                          std::vector<int> fitted, const InputTable& inputs, const VectorX& q0, const VectorX& v0,
+                          bool retrim, const VectorX& t_out, const SensorConfig& sensors, std::vector<int> channels,
+                          const SimulationOptions& options) {
+        FlightRecordSetup s{std::make_shared<const System>(system), parameters, std::move(fitted), inputs,
+                            State{q0, v0, VectorX()}, retrim, t_out, sensors, std::move(channels), options};
+        new (self) FlightOutputSimulator(std::move(s));
+      }, "system"_a, "parameters"_a, "fitted"_a, "inputs"_a, "q0"_a, "v0"_a, "retrim"_a, "t_out"_a, "sensors"_a,
+         "channels"_a, "options"_a)
+      .def("trajectory", [](const FlightOutputSimulator& s) {
+        const Trajectory& tr = s.last_trajectory();
+        nb::dict d;
+        d["t"] = tr.t; d["q"] = tr.q; d["v"] = tr.v; d["vdot"] = tr.vdot;
+        return d;
+      }, "The trajectory of the last simulate.");
+}

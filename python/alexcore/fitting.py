@@ -1,0 +1,196 @@
+"""Maximum-likelihood fits of the flying ALEX to flight records (the paper's
+FITLAB step): output error in C++ (Ceres Levenberg-Marquardt with the
+noise covariance relaxed, parallel finite differences over simulator
+clones); this module only assembles the records and reads the result.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import _core
+from .effects import measurement_effects, parse_effects, process_effects
+from .estimation import FitResult, _result
+from .flight import Flight
+from .flightsim import initial_heading
+from .model import DATA_DIR
+from .records import Record, RecordError, read_record, require_channels
+from .sensors import SENSOR_CHANNELS, sensor_config
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover
+    import tomli as tomllib
+
+CONFIG = tomllib.loads((DATA_DIR / "fitting.toml").read_text())
+
+
+@dataclass
+class FlightFit:
+    """A fit of flight records, and how the fitted model does on hold-out records."""
+    result: FitResult
+    channels: list[str]
+    parameters: list[str]
+    records: list[str]
+    holdout: dict = field(default_factory=dict)
+    fitted_values: dict = field(default_factory=dict)
+    series: list = field(default_factory=list)   # per record: dict(t, delta_l, delta_r, measured, simulated)
+
+    def to_json(self) -> dict:
+        r = self.result
+        out = {"parameters": {n: {"value": e.value, "std": e.std, "start": e.start} for n, e in r.parameters.items()},
+               "cost": float(r.cost), "cost_initial": float(r.cost_initial), "converged": bool(r.converged),
+               "iterations": int(r.iterations),
+               "channels": {c: {"rms": float(s.rms), "theil": float(s.theil), "ljung_box_p": float(s.ljung_box_p),
+                                "R": float(r.R[j, j])} for j, (c, s) in enumerate(r.channels.items())},
+               "correlation": {"names": r.names, "matrix": np.asarray(r.correlation).tolist()},
+               "highly_correlated": [[a, b, float(c)] for a, b, c in r.highly_correlated],
+               "rank_deficient": bool(r.rank_deficient), "warnings": list(r.warnings),
+               "records": self.records,
+               "history": [{"iteration": h["iteration"], "cost": float(h["cost"])} for h in r.history]}
+        if self.holdout:
+            out["holdout"] = self.holdout
+        return out
+
+
+def _records(records) -> list[Record]:
+    return [r if isinstance(r, Record) else read_record(r) for r in records]
+
+
+def _parameter_names(flight: Flight, params) -> list[str]:
+    if isinstance(params, str):
+        params = [params]
+    names = []
+    for p in params:
+        names += flight.description.groups.get(p, [p])
+    for n in names:
+        if n not in flight.system.parameter_names:
+            raise ValueError(f"unknown parameter '{n}' (groups: {', '.join(flight.description.groups)})")
+    if len(set(names)) != len(names):
+        raise ValueError(f"a parameter is named twice in {names}")
+    return names
+
+
+def record_simulator(flight: Flight, record: Record, fitted: list[str], channels: list[str], effects=(),
+                     params: dict | None = None, retrim: bool = True) -> _core.FlightOutputSimulator:
+    """The C++ simulator of one record: its inputs, initial heading and camera."""
+    require_channels(record, ["delta_l", "delta_r", "psi"] + channels)
+    t = record.t - record.t[0]
+    dl, dr = record.channel("delta_l"), record.channel("delta_r")
+    if np.isnan(dl).any() or np.isnan(dr).any():
+        raise RecordError(f"{record.source}: the inputs delta_l, delta_r have missing samples")
+    trim = flight.trim(float(dl[0]), float(dr[0]), heading=initial_heading(record), params=params,
+                       position=tuple(CONFIG["start_position_ned_m"]))
+    cfg = sensor_config(flight.description, record.meta, measurement_effects(effects))
+    opt = _core.SimulationOptions()
+    opt.rtol = CONFIG["rtol"]
+    names = list(flight.system.parameter_names)
+    return _core.FlightOutputSimulator(
+        flight.system, flight.parameter_vector(params), [names.index(n) for n in fitted],
+        flight.input_table(t, dl, dr), trim.q, trim.v, retrim, t, cfg,
+        [SENSOR_CHANNELS.index(c) for c in channels], opt)
+
+
+def _progress(info):
+    print(f"[fit] iteration {info.iteration:3d}  noise update {info.outer:2d}  cost {info.cost:.8g}"
+          f"{'' if info.step_accepted else '  (step rejected)'}", file=sys.stderr, flush=True)
+
+
+class _Outputs:  # what estimation._result reads of a model
+    def __init__(self, outputs):
+        self.outputs = outputs
+
+
+def holdout_statistics(flight: Flight, records, fitted: dict, channels: list[str], R: np.ndarray,
+                       effects=()) -> dict:
+    """Cost (negative log-likelihood per sample with the fit's R) and per-channel
+    RMS / Theil of records not used in the fit, simulated with their own inputs."""
+    names = list(fitted)
+    theta = np.array([fitted[n] for n in names])
+    cost, n = 0.0, 0
+    sq = {c: [] for c in channels}
+    theil_num = {c: 0.0 for c in channels}
+    theil_den = {c: [0.0, 0.0] for c in channels}
+    for rec in _records(records):
+        sim = record_simulator(flight, rec, names, channels, effects)
+        Y = sim.simulate(theta)
+        M = np.column_stack([rec.channel(c) for c in channels])
+        E = M - Y
+        for j, c in enumerate(channels):
+            ok = ~np.isnan(E[:, j])
+            e = E[ok, j]
+            cost += 0.5 * np.sum(e**2) / R[j, j] + 0.5 * ok.sum() * math.log(R[j, j])
+            n += ok.sum()
+            sq[c].append(e**2)
+            theil_num[c] += np.sum(e**2)
+            theil_den[c][0] += np.sum(M[ok, j] ** 2)
+            theil_den[c][1] += np.sum(Y[ok, j] ** 2)
+    out = {"cost": float(cost / max(n, 1)), "channels": {}}
+    for c in channels:
+        e2 = np.concatenate(sq[c])
+        rms = float(np.sqrt(e2.mean()))
+        k = len(e2)
+        theil = rms / (math.sqrt(theil_den[c][0] / k) + math.sqrt(theil_den[c][1] / k))
+        out["channels"][c] = {"rms": rms, "theil": float(theil)}
+    return out
+
+
+def fit_records(records, params="lateral", channels=None, effects=(), holdout=(), bounds=None,
+                start: dict | None = None, max_iterations: int | None = None, progress=True) -> FlightFit:
+    """Output-error fit of the named parameters (or groups: "lateral",
+    "longitudinal") to one or several records at once (shared parameters).
+    effects: effect specs (as parse_effects) switched on in the model; their
+    parameters can be fitted by their names "effect.param"."""
+    effects = parse_effects(effects) if isinstance(effects, (str, list)) and effects and isinstance(effects[0], str) \
+        else [e if isinstance(e, dict) else {"name": e.name, "params": e.params} for e in effects]
+    flight = Flight.build(effects=process_effects(effects), params=start)
+    fitted = _parameter_names(flight, params)
+    channels = list(channels or CONFIG["channels"])
+    recs = _records(records)
+    stacked = _core.StackedSimulator(len(fitted))
+    keep = []
+    for rec in recs:
+        sim = record_simulator(flight, rec, fitted, channels, effects)
+        keep.append(sim)
+        stacked.add_record(sim, list(range(len(fitted))))
+    Y = np.vstack([np.column_stack([rec.channel(c) for c in channels]) for rec in recs])
+    p0 = flight.parameter_vector()
+    names = list(flight.system.parameter_names)
+    theta0 = np.array([p0[names.index(n)] for n in fitted])
+    opts = _core.OutputErrorOptions()
+    opts.parameter_names = fitted
+    opts.output_names = channels
+    opts.max_iterations = int(max_iterations or CONFIG["max_iterations"])
+    opts.max_outer_iterations = int(CONFIG["max_noise_updates"])
+    opts.tolerance = float(CONFIG["tolerance"])
+    opts.fd_step = float(CONFIG["fd_step"])
+    lower, upper = np.full(len(fitted), -np.inf), np.full(len(fitted), np.inf)
+    for n, (lo, hi) in (bounds or {}).items():
+        if n not in fitted:
+            raise ValueError(f"bounds given for '{n}', which is not fitted")
+        i = fitted.index(n)
+        if not ((lo is None or lo <= theta0[i]) and (hi is None or theta0[i] <= hi)):
+            raise ValueError(f"bounds of '{n}' exclude its start value {theta0[i]}")
+        lower[i] = -np.inf if lo is None else lo
+        upper[i] = np.inf if hi is None else hi
+    opts.lower, opts.upper = lower, upper
+    res = _core.estimate_output_error(stacked, Y, theta0, opts, _progress if progress is True else (progress or None))
+    result = _result("output-error", _Outputs(channels), fitted, res, np.asarray(res.residuals),
+                     np.asarray(res.Y_model), {})
+    fit = FlightFit(result, channels, fitted, [str(r.source or r.name) for r in recs],
+                    fitted_values={n: float(v) for n, v in zip(fitted, res.theta)})
+    row = 0
+    for rec in recs:
+        n = len(rec.t)
+        sim = np.asarray(res.Y_model)[row:row + n]
+        fit.series.append(dict(t=rec.t, delta_l=rec.channel("delta_l"), delta_r=rec.channel("delta_r"),
+                               measured=Y[row:row + n], simulated=sim, name=str(rec.name)))
+        row += n
+    if holdout:
+        fit.holdout = holdout_statistics(Flight.build(effects=process_effects(effects), params=start), holdout,
+                                         fit.fitted_values, channels, np.asarray(res.R), effects)
+    return fit

@@ -1,0 +1,35 @@
+"""The paper's Fig. 11 for a fit: inputs, and measured against simulated
+channels of the first fitted record (matplotlib Agg)."""
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+ANGLES = {"phi", "theta", "psi", "psi_rel", "p", "q", "r"}   # shown in degrees (or deg/s)
+
+
+def plot_fit(fit, path, record: int = 0):
+    s = fit.series[record]
+    n = len(fit.channels) + 1
+    fig, axes = plt.subplots(n, 1, figsize=(10, 1.6 * n + 1), sharex=True)
+    axes[0].plot(s["t"], s["delta_l"], label="delta_l")
+    axes[0].plot(s["t"], s["delta_r"], label="delta_r")
+    axes[0].set_ylabel("stroke [m]")
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[0].set_title(f"{s['name']}: measured and simulated with the fitted parameters ({', '.join(fit.parameters[:6])}"
+                      f"{'…' if len(fit.parameters) > 6 else ''})", fontsize=9)
+    for ax, j, c in zip(axes[1:], range(len(fit.channels)), fit.channels):
+        k = np.degrees(1.0) if c in ANGLES else 1.0
+        m, y = s["measured"][:, j], s["simulated"][:, j]
+        ok = ~np.isnan(m)
+        ax.plot(s["t"][ok], k * m[ok], ".", ms=1.5, color="0.5", label="measured")
+        ax.plot(s["t"], k * y, "-", lw=1.0, color="C3", label="simulated")
+        ax.set_ylabel(c + (" [deg]" if c in ANGLES else ""))
+    axes[1].legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, format="png")
+    plt.close(fig)

@@ -1,0 +1,53 @@
+"""Output-error fits of flight records: recovery on records simulated by
+alexcore with known parameters, hold-out validation, bad input."""
+import json
+
+import numpy as np
+import pytest
+
+import alexcore as ac
+from alexcore.fitting import fit_records
+
+
+@pytest.fixture(scope="module")
+def simulated(tmp_path_factory):
+    """A card-A flight simulated by alexcore with Cnda and Cnr off their nominal values."""
+    out = tmp_path_factory.mktemp("sim")
+    truth = {"Cnda": 0.085, "Cnr": -0.30}
+    rec, _ = ac.simulate_record(ac.load_card("A"), duration=60.0, seed=3, params=truth)
+    ac.write_record(rec, out / "train")
+    return out / "train", truth
+
+
+def test_fit_recovers_known_parameters_within_3_sigma(simulated):
+    stem, truth = simulated
+    fit = fit_records([stem], params=["Cnda", "Cnr"], progress=False)
+    for name, value in truth.items():
+        e = fit.result.parameters[name]
+        assert abs(e.value - value) < 3 * e.std + 1e-9, (name, e.value, e.std)
+        assert e.std > 0 and np.isfinite(e.std)
+    assert fit.result.cost < fit.result.cost_initial
+    assert set(fit.to_json()["channels"]) == set(fit.channels)
+
+
+def test_fit_command_writes_fit_json_with_holdout(simulated, tmp_path):
+    from alexcore.cli import main
+    stem, _ = simulated
+    assert main(["fit", str(stem), "--params", "Cnda", "--holdout", str(stem), "--out", str(tmp_path)]) == 0
+    js = json.loads((tmp_path / "fit.json").read_text())
+    assert set(js["parameters"]["Cnda"]) >= {"value", "std"}
+    assert "cost" in js and "holdout" in js and "psi_rel" in js["holdout"]["channels"]
+    assert (tmp_path / "fit.png").stat().st_size > 10_000
+
+
+def test_fit_errors_name_the_problem(simulated, tmp_path):
+    stem, _ = simulated
+    with pytest.raises(ValueError, match="unknown parameter 'Cn_nope'"):
+        fit_records([stem], params=["Cn_nope"], progress=False)
+    with pytest.raises(ValueError, match="exclude its start value"):
+        fit_records([stem], params=["Cnda"], bounds={"Cnda": (0.1, 0.2)}, progress=False)
+    rec = ac.read_record(stem)
+    rec.data["psi_rel"] = np.nan
+    ac.write_record(rec, tmp_path / "blind")
+    with pytest.raises(ac.RecordError, match="psi_rel"):
+        fit_records([tmp_path / "blind"], params=["Cnda"], progress=False)
