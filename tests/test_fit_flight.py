@@ -14,7 +14,7 @@ def simulated(tmp_path_factory):
     """A card-A flight simulated by alexcore with Cnda and Cnr off their nominal values."""
     out = tmp_path_factory.mktemp("sim")
     truth = {"Cnda": 0.085, "Cnr": -0.30}
-    rec, _ = ac.simulate_record(ac.load_card("A"), duration=60.0, seed=3, params=truth)
+    rec, _ = ac.simulate_record("A", duration=60.0, seed=3, params=truth, progress=None)
     ac.write_record(rec, out / "train")
     return out / "train", truth
 

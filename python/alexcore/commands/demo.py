@@ -1,0 +1,66 @@
+"""alexcore demo: the main job on the built-in ALEX model: simulate a
+training and a hold-out flight (cards A and B), trim and natural modes,
+fit the paper's 13 lateral parameters from offset start values, validate on
+the hold-out flight, and write a report with its figures."""
+import json
+import sys
+import time
+from pathlib import Path
+
+
+def add_parser(sub):
+    p = sub.add_parser("demo", help="simulate, fit and report on the built-in ALEX model")
+    p.add_argument("--out", default="alexcore-demo", help="output directory (default: alexcore-demo)")
+    p.add_argument("--params", default="lateral", help="parameters or groups to fit (default: lateral)")
+    p.add_argument("--offset", type=float, default=0.2, help="relative offset of the fit's start values (0.2)")
+    p.set_defaults(func=run)
+
+
+def run(args):
+    import alexcore as ac
+    from ..atomic import atomic_outputs
+    from ..fitting import fit_records
+    from ..flight import Flight
+    from ..modes import trim_modes
+    from ..plots_fit import plot_fit
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    say = lambda m: print(f"[demo] {m}", file=sys.stderr, flush=True)
+    t0 = time.perf_counter()
+    flight = Flight.build()
+    trim = flight.trim()
+    say(f"trim: airspeed {trim.airspeed:.2f} m/s, sink {trim.sink_rate:.2f} m/s, L/D {trim.glide_ratio:.2f}")
+    modes = trim_modes(flight)
+    for card, seed, name in (("A", 1, "train"), ("B", 2, "holdout")):
+        rec, truth = ac.simulate_record(card, seed=seed, name=name)
+        ac.write_simulation(rec, truth, out / name)
+    ac.plot_relative_motion([ac.read_record(out / "train")], out / "train_relative_motion.png")
+    names = [n for p in args.params.split(",") for n in flight.description.groups.get(p, [p])]
+    start = {n: v * (1.0 + args.offset) for n, v in flight.parameters.items() if n in names}
+    say(f"fitting {len(names)} parameters from start values offset by {100 * args.offset:.0f} %")
+    fit = fit_records([out / "train"], params=names, start=start, holdout=[out / "holdout"])
+    with atomic_outputs(out / "fit.json", out / "fit.png", out / "modes.json", out / "report.md") as (fj, fp, mj, rp):
+        fj.write_text(json.dumps(fit.to_json(), indent=1))
+        plot_fit(fit, fp)
+        mj.write_text(json.dumps(modes, indent=1))
+        truth = flight.parameters
+        lines = ["# alexcore demo report", "",
+                 f"Trim: airspeed {trim.airspeed:.2f} m/s, horizontal {trim.horizontal_speed:.2f} m/s, "
+                 f"sink {trim.sink_rate:.2f} m/s, L/D {trim.glide_ratio:.2f}, alpha {trim.alpha * 57.2958:.1f} deg", "",
+                 "## Modes about trim", "", "| f [Hz] | damping | label |", "|---|---|---|"]
+        lines += [f"| {m['freq_hz']:.3f} | {m['damping']:.3f} | {m['label']} |" for m in modes if m["freq_hz"] > 0]
+        lines += ["", f"## Fit of {len(names)} parameters (start +{100 * args.offset:.0f} %), card A; hold-out card B", "",
+                  "| parameter | truth | estimate | CR std | error / std |", "|---|---|---|---|---|"]
+        for n, e in fit.result.parameters.items():
+            lines.append(f"| {n} | {truth[n]:.5g} | {e.value:.5g} | {e.std:.3g} | {(e.value - truth[n]) / e.std:+.2f} |")
+        lines += ["", f"Cost {fit.result.cost_initial:.6g} -> {fit.result.cost:.6g}; hold-out cost "
+                      f"{fit.holdout['cost']:.4f} per sample.", "", "| channel | fit RMS | hold-out RMS | hold-out Theil |",
+                  "|---|---|---|---|"]
+        for c, s in fit.result.channels.items():
+            h = fit.holdout["channels"][c]
+            lines.append(f"| {c} | {s.rms:.4g} | {h['rms']:.4g} | {h['theil']:.3f} |")
+        lines += [f"", f"Highly correlated: {', '.join(f'{a}/{b} ({r:+.2f})' for a, b, r in fit.result.highly_correlated) or 'none'}",
+                  "", f"Wall time {time.perf_counter() - t0:.1f} s.", ""]
+        rp.write_text("\n".join(lines))
+    print((out / "report.md").read_text())
+    say(f"wrote {out}/report.md, fit.json, fit.png, modes.json, train/holdout records")
