@@ -9,6 +9,7 @@ from scipy.spatial.transform import Rotation
 
 import alexcore as ac
 import reference_sensors as reference
+from alexcore.sensors import measurement_effects
 
 G = 9.81
 
@@ -106,7 +107,7 @@ def test_simulated_motion_is_consistent_with_the_derivatives_of_the_channels(met
     v0 = np.zeros(sd.model.nv)
     v0[0:3], v0[3:6] = (10.0, 0.0, 5.0), (0.2, -0.1, 0.3)
     t = np.linspace(0.0, 1.0, 1001)
-    res = sd.simulate(t, v0=v0, rtol=1e-8)
+    res = sd.simulate(t, v0=v0, rtol=1e-8, params=sd.parameter_sets["mechanism"])  # the mechanism alone: no drag
     c = dict(zip(ac.SENSOR_CHANNELS, ac.measure_trajectory(sd, res.q, res.v, res.vdot, meta).T))
     ddt = lambda x: (x[2:] - x[:-2]) / (2 * (t[1] - t[0]))
     pos, vel = (np.c_[c[a], c[b], c[d]] for a, b, d in [("x_n", "y_e", "z_d"), ("vn", "ve", "vd")])
@@ -124,7 +125,7 @@ def test_imu_bias_adds_to_gyro_and_accelerometer(desc, meta, rng):
     Q, V, A = random_states(desc.model, rng, 5)
     clean = ac.measure_trajectory(desc, Q, V, A, meta)
     biased = ac.measure_trajectory(desc, Q, V, A, meta, effects=[{"name": "imu_bias", "params": {"gyro_z": -0.02}}])
-    d = ac.measurement_effects(["imu_bias"])["imu_bias"]
+    d = measurement_effects(["imu_bias"])["imu_bias"]
     expect = np.r_[d["gyro_x"], d["gyro_y"], -0.02, d["accel_x"], d["accel_y"], d["accel_z"]]
     assert np.allclose(biased[:, :6] - clean[:, :6], expect, atol=1e-12)
     assert np.array_equal(biased[:, 6:], clean[:, 6:], equal_nan=True)
