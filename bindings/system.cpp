@@ -1,5 +1,6 @@
 #include <nanobind/eigen/dense.h>
 #include <nanobind/stl/function.h>
+#include <nanobind/stl/pair.h>
 #include <nanobind/stl/shared_ptr.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
@@ -198,6 +199,20 @@ void bind_system(nb::module_& m) {
         s.actuator = a;
       }, "channels"_a, "lag"_a, "play"_a, "tau"_a, "delay"_a, "friction"_a, "k_line"_a,
          "The actuator stage: commands delayed, lagged (lag) and passed through the line-guide play (play).")
+      .def("add_user_force", [](System& s, const std::string& name, nb::callable law) {
+        auto e = std::make_shared<UserForce>();
+        e->name = name;
+        // The integrator runs without the GIL: take it for each call of the Python law.
+        e->law = [law](double t, const VectorX& q, const VectorX& v, const VectorX& u, const VectorX& p, MatrixX& F, VectorX& tau) {
+          nb::gil_scoped_acquire gil;
+          nb::object r = law(t, q, v, u, p);
+          auto pair = nb::cast<std::pair<MatrixX, VectorX>>(r);
+          F = pair.first;
+          tau = pair.second;
+        };
+        add_force(s, e);
+      }, "name"_a, "law"_a,
+         "A force law in Python: law(t, q, v, u, p) -> (F (nbodies x 6, body frames), tau (nv)). Slow path, for experiments.")
       .def_prop_ro("n_aux", &System::n_aux);
 
   nb::class_<InputTable>(m, "InputTable")

@@ -172,3 +172,28 @@ def test_every_sensor_channel_matches_the_truth_simulator_to_the_noise(tmp_path)
             d = np.angle(np.exp(1j * d))
         ratio = np.sqrt(np.mean(d**2)) / (np.sqrt(2) * rec.noise_std[c])
         assert ratio < 1.25, (c, ratio)
+
+
+def test_python_force_law_hook_reproduces_the_capsule_drag():
+    """The user force hook (slow path): capsule drag written in Python instead
+    of the built-in gives the same flight."""
+    t = np.arange(0.0, 10.0 + 1e-9, 0.05)
+    dl = np.where(t > 2.0, 0.2, 0.0)
+    ref = Flight.build()
+    r_ref = ref.simulate(t, dl, 0.0)
+    f = Flight.build(params={"sw_capsule_drag": 0.0})
+    m, p = f.system.model, f.parameters
+    d = m.create_data()
+
+    def capsule_drag(t, q, v, u, params):
+        ac.forward_kinematics(m, d, q, v)
+        R, _ = d.oMi[0]
+        v_air = R @ v[:3]                                 # no wind here
+        F_world = -0.5 * p["rho"] * p["CdS_load"] * np.linalg.norm(v_air) * v_air
+        body = np.zeros((m.nbodies, 6))
+        body[0, :3] = R.T @ F_world                         # at the capsule CG, the body origin
+        return body, np.zeros(m.nv)
+
+    f.system.add_user_force("python_capsule_drag", capsule_drag)
+    r = f.simulate(t, dl, 0.0, x0=ref.trim())
+    assert np.abs(r.q - r_ref.q).max() < 1e-5

@@ -89,6 +89,16 @@ double ControlLine::potential(const Model&, const ForceContext& c) const {
   return tension(c) * line_state(c.data, body_a, a, body_b, b).length;
 }
 
+void UserForce::apply(const Model& model, const ForceContext& c, std::vector<Force>& fext, VectorX& tau) const {
+  MatrixX F = MatrixX::Zero(model.nbodies(), 6);
+  VectorX t = VectorX::Zero(model.nv);
+  law(c.t, normalize(model, c.q), c.v, c.u, c.p, F, t);  // users see unit quaternions
+  if (F.rows() != model.nbodies() || F.cols() != 6 || t.size() != model.nv)
+    throw ModelError("force '" + name + "': the force law must return (nbodies x 6) body forces and nv joint forces");
+  for (int i = 0; i < model.nbodies(); ++i) fext[i] += F.row(i).transpose();
+  tau += t;
+}
+
 void apply_forces(const System& sys, Data& data, double t, const VectorX& q, const VectorX& v,
                   const VectorX& u, const VectorX& p, std::vector<Force>& fext, VectorX& tau,
                   const double* z) {

@@ -145,6 +145,16 @@ class ControlLine : public ForceElement {
   }
 };
 
+// A force law written by the user (e.g. in Python; slow path, for
+// experiments): law(t, q, v, u, p) returns the body forces (nbodies x 6 rows
+// [force, torque] in body frames at the body origins) and joint forces (nv).
+class UserForce : public ForceElement {
+ public:
+  std::function<void(double, const VectorX&, const VectorX&, const VectorX&, const VectorX&, MatrixX&, VectorX&)> law;
+  void apply(const Model&, const ForceContext&, std::vector<Force>&, VectorX&) const override;
+  std::shared_ptr<ForceElement> clone() const override { return std::make_shared<UserForce>(*this); }
+};
+
 // Adds a world-frame force f at a body-fixed point (body frame coordinates)
 // to the body's spatial force.
 void add_point_force(const Data& data, int body, const Vector3& point, const Vector3& f_world,
