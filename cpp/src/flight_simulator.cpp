@@ -36,12 +36,60 @@ State FlightOutputSimulator::initial_state(const VectorX& p) const {
   return State{st.q, st.v, VectorX()};
 }
 
+SensorParameter sensor_parameter_from_name(const std::string& n) {
+  static const std::pair<const char*, SensorParameter> names[] = {
+      {"camera_misalignment.droll_deg", SensorParameter::CameraRoll},
+      {"camera_misalignment.dpitch_deg", SensorParameter::CameraPitch},
+      {"camera_misalignment.dyaw_deg", SensorParameter::CameraYaw},
+      {"lens_distortion.k1", SensorParameter::K1}, {"lens_distortion.k2", SensorParameter::K2},
+      {"imu_bias.gyro_x", SensorParameter::GyroX}, {"imu_bias.gyro_y", SensorParameter::GyroY},
+      {"imu_bias.gyro_z", SensorParameter::GyroZ}, {"imu_bias.accel_x", SensorParameter::AccelX},
+      {"imu_bias.accel_y", SensorParameter::AccelY}, {"imu_bias.accel_z", SensorParameter::AccelZ}};
+  for (const auto& [name, id] : names)
+    if (n == name) return id;
+  throw ModelError("unknown measurement parameter '" + n + "'");
+}
+
+namespace {
+SensorConfig with_sensor_parameters(SensorConfig cfg, const std::vector<SensorParameter>& ids, const double* x) {
+  Vector3 rpy = Vector3::Zero();
+  for (size_t k = 0; k < ids.size(); ++k) {
+    switch (ids[k]) {
+      case SensorParameter::CameraRoll: rpy.x() = x[k] * M_PI / 180.0; break;
+      case SensorParameter::CameraPitch: rpy.y() = x[k] * M_PI / 180.0; break;
+      case SensorParameter::CameraYaw: rpy.z() = x[k] * M_PI / 180.0; break;
+      case SensorParameter::K1: cfg.camera_true.k1 = x[k]; break;
+      case SensorParameter::K2: cfg.camera_true.k2 = x[k]; break;
+      case SensorParameter::GyroX: cfg.gyro_bias.x() = x[k]; break;
+      case SensorParameter::GyroY: cfg.gyro_bias.y() = x[k]; break;
+      case SensorParameter::GyroZ: cfg.gyro_bias.z() = x[k]; break;
+      case SensorParameter::AccelX: cfg.accel_bias.x() = x[k]; break;
+      case SensorParameter::AccelY: cfg.accel_bias.y() = x[k]; break;
+      case SensorParameter::AccelZ: cfg.accel_bias.z() = x[k]; break;
+    }
+  }
+  if (!rpy.isZero())
+    cfg.camera_true.R = cfg.camera.R * (Eigen::AngleAxisd(rpy.z(), Vector3::UnitZ()) *
+                                        Eigen::AngleAxisd(rpy.y(), Vector3::UnitY()) *
+                                        Eigen::AngleAxisd(rpy.x(), Vector3::UnitX())).toRotationMatrix();
+  return cfg;
+}
+}  // namespace
+
 void FlightOutputSimulator::simulate(const VectorX& theta, MatrixX& Y) {
   if (theta.size() != n_parameters()) throw ModelError("flight simulator: theta has the wrong size");
-  VectorX p = s_.parameters;
-  for (int k = 0; k < n_parameters(); ++k) p[s_.fitted[k]] = theta[k];
-  last_ = alexcore::simulate(*s_.system, p, s_.inputs, initial_state(p), s_.t_out, s_.options);
-  const MatrixX all = measure_trajectory(s_.system->model, s_.sensors, last_.q, last_.v, last_.vdot);
+  const int ns = static_cast<int>(s_.fitted.size());
+  const VectorX theta_sys = theta.head(ns);
+  if (!have_last_ || theta_sys != last_system_theta_) {
+    VectorX p = s_.parameters;
+    for (int k = 0; k < ns; ++k) p[s_.fitted[k]] = theta[k];
+    have_last_ = false;
+    last_ = alexcore::simulate(*s_.system, p, s_.inputs, initial_state(p), s_.t_out, s_.options);
+    last_system_theta_ = theta_sys;
+    have_last_ = true;
+  }
+  const SensorConfig cfg = with_sensor_parameters(s_.sensors, s_.sensor_parameters, theta.data() + ns);
+  const MatrixX all = measure_trajectory(s_.system->model, cfg, last_.q, last_.v, last_.vdot);
   Y.resize(n_samples(), n_outputs());
   for (int c = 0; c < n_outputs(); ++c) Y.col(c) = all.col(s_.channels[c]);
 }

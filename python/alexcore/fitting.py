@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 
 from . import _core
-from .effects import measurement_effects, parse_effects, process_effects
+from .effects import parse_effects
 from .estimation import FitResult, _result
-from .flight import Flight
+from .flight import MEASUREMENT_EFFECTS, Flight
 from .flightsim import initial_heading
 from .model import DATA_DIR
 from .records import Record, RecordError, read_record, require_channels
@@ -57,22 +57,34 @@ class FlightFit:
         return out
 
 
+def effect_dicts(effects) -> list[dict]:
+    """Effects (CLI strings, Effect objects or {"name", "params"} dicts) as checked dicts with all parameters."""
+    return [{"name": e.name, "params": dict(e.params)} for e in parse_effects(list(effects or []))]
+
+
 def _records(records) -> list[Record]:
     return [r if isinstance(r, Record) else read_record(r) for r in records]
 
 
+# Measurement-side parameters (the sensor model's, not the system's), fitted after the system's.
+SENSOR_PARAMETERS = ("camera_misalignment.droll_deg", "camera_misalignment.dpitch_deg", "camera_misalignment.dyaw_deg",
+                     "lens_distortion.k1", "lens_distortion.k2", "imu_bias.gyro_x", "imu_bias.gyro_y",
+                     "imu_bias.gyro_z", "imu_bias.accel_x", "imu_bias.accel_y", "imu_bias.accel_z")
+
+
 def _parameter_names(flight: Flight, params) -> list[str]:
+    """System parameters first, then measurement-side ones (the simulator's theta order)."""
     if isinstance(params, str):
         params = [params]
     names = []
     for p in params:
         names += flight.description.groups.get(p, [p])
     for n in names:
-        if n not in flight.system.parameter_names:
+        if n not in flight.system.parameter_names and n not in SENSOR_PARAMETERS:
             raise ValueError(f"unknown parameter '{n}' (groups: {', '.join(flight.description.groups)})")
     if len(set(names)) != len(names):
         raise ValueError(f"a parameter is named twice in {names}")
-    return names
+    return [n for n in names if n not in SENSOR_PARAMETERS] + [n for n in names if n in SENSOR_PARAMETERS]
 
 
 def record_simulator(flight: Flight, record: Record, fitted: list[str], channels: list[str], effects=(),
@@ -85,14 +97,15 @@ def record_simulator(flight: Flight, record: Record, fitted: list[str], channels
         raise RecordError(f"{record.source}: the inputs delta_l, delta_r have missing samples")
     trim = flight.trim(float(dl[0]), float(dr[0]), heading=initial_heading(record), params=params,
                        position=tuple(CONFIG["start_position_ned_m"]))
-    cfg = sensor_config(flight.description, record.meta, measurement_effects(effects))
+    cfg = sensor_config(flight.description, record.meta, [e for e in effect_dicts(effects)
+                                                           if e["name"] in MEASUREMENT_EFFECTS])
     opt = _core.SimulationOptions()
     opt.rtol = CONFIG["rtol"]
     names = list(flight.system.parameter_names)
     return _core.FlightOutputSimulator(
-        flight.system, flight.parameter_vector(params), [names.index(n) for n in fitted],
+        flight.system, flight.parameter_vector(params), [names.index(n) for n in fitted if n not in SENSOR_PARAMETERS],
         flight.input_table(t, dl, dr), trim.q, trim.v, retrim, t, cfg,
-        [SENSOR_CHANNELS.index(c) for c in channels], opt)
+        [SENSOR_CHANNELS.index(c) for c in channels], opt, [n for n in fitted if n in SENSOR_PARAMETERS])
 
 
 def _progress(info):
@@ -105,20 +118,27 @@ class _Outputs:  # what estimation._result reads of a model
         self.outputs = outputs
 
 
+def simulate_records(flight: Flight, records, fitted: dict, channels: list[str], effects=()):
+    """[(record, measured M, simulated Y)] of records flown with their own inputs
+    and the given parameter values."""
+    names = _parameter_names(flight, list(fitted))
+    theta = np.array([fitted[n] for n in names])
+    out = []
+    for rec in _records(records):
+        sim = record_simulator(flight, rec, names, channels, effects)
+        out.append((rec, np.column_stack([rec.channel(c) for c in channels]), sim.simulate(theta)))
+    return out
+
+
 def holdout_statistics(flight: Flight, records, fitted: dict, channels: list[str], R: np.ndarray,
                        effects=()) -> dict:
     """Cost (negative log-likelihood per sample with the fit's R) and per-channel
     RMS / Theil of records not used in the fit, simulated with their own inputs."""
-    names = list(fitted)
-    theta = np.array([fitted[n] for n in names])
     cost, n = 0.0, 0
     sq = {c: [] for c in channels}
     theil_num = {c: 0.0 for c in channels}
     theil_den = {c: [0.0, 0.0] for c in channels}
-    for rec in _records(records):
-        sim = record_simulator(flight, rec, names, channels, effects)
-        Y = sim.simulate(theta)
-        M = np.column_stack([rec.channel(c) for c in channels])
+    for rec, M, Y in simulate_records(flight, records, fitted, channels, effects):
         E = M - Y
         for j, c in enumerate(channels):
             ok = ~np.isnan(E[:, j])
@@ -140,14 +160,15 @@ def holdout_statistics(flight: Flight, records, fitted: dict, channels: list[str
 
 
 def fit_records(records, params="lateral", channels=None, effects=(), holdout=(), bounds=None,
-                start: dict | None = None, max_iterations: int | None = None, progress=True) -> FlightFit:
+                start: dict | None = None, max_iterations: int | None = None, progress=True,
+                noise: str = "estimate") -> FlightFit:
     """Output-error fit of the named parameters (or groups: "lateral",
     "longitudinal") to one or several records at once (shared parameters).
     effects: effect specs (as parse_effects) switched on in the model; their
     parameters can be fitted by their names "effect.param"."""
-    effects = parse_effects(effects) if isinstance(effects, (str, list)) and effects and isinstance(effects[0], str) \
-        else [e if isinstance(e, dict) else {"name": e.name, "params": e.params} for e in effects]
-    flight = Flight.build(effects=process_effects(effects), params=start)
+    effects = effect_dicts(effects)
+    flight = Flight.build(effects=[e for e in effects if e["name"] not in MEASUREMENT_EFFECTS],
+                          params={k: v for k, v in (start or {}).items() if k not in SENSOR_PARAMETERS})
     fitted = _parameter_names(flight, params)
     channels = list(channels or CONFIG["channels"])
     recs = _records(records)
@@ -160,7 +181,7 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     Y = np.vstack([np.column_stack([rec.channel(c) for c in channels]) for rec in recs])
     p0 = flight.parameter_vector()
     names = list(flight.system.parameter_names)
-    theta0 = np.array([p0[names.index(n)] for n in fitted])
+    theta0 = np.array([p0[names.index(n)] if n in names else float((start or {}).get(n, 0.0)) for n in fitted])
     opts = _core.OutputErrorOptions()
     opts.parameter_names = fitted
     opts.output_names = channels
@@ -178,6 +199,11 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
         lower[i] = -np.inf if lo is None else lo
         upper[i] = np.inf if hi is None else hi
     opts.lower, opts.upper = lower, upper
+    if noise == "record":   # R fixed at the records' stated sensor noise: one Levenberg-Marquardt run
+        opts.R = np.array([recs[0].noise_std[c] ** 2 for c in channels])
+        opts.estimate_R = False
+    elif noise != "estimate":
+        raise ValueError(f"noise must be 'estimate' or 'record', not {noise!r}")
     res = _core.estimate_output_error(stacked, Y, theta0, opts, _progress if progress is True else (progress or None))
     result = _result("output-error", _Outputs(channels), fitted, res, np.asarray(res.residuals),
                      np.asarray(res.Y_model), {})
@@ -191,6 +217,5 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
                                measured=Y[row:row + n], simulated=sim, name=str(rec.name)))
         row += n
     if holdout:
-        fit.holdout = holdout_statistics(Flight.build(effects=process_effects(effects), params=start), holdout,
-                                         fit.fitted_values, channels, np.asarray(res.R), effects)
+        fit.holdout = holdout_statistics(flight, holdout, fit.fitted_values, channels, np.asarray(res.R), effects)
     return fit

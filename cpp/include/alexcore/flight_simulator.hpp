@@ -13,6 +13,12 @@
 
 namespace alexcore {
 
+// Measurement-side parameters a fit may add after the system parameters:
+// the camera's misalignment (R_true = R_cal Rz(yaw) Ry(pitch) Rx(roll),
+// degrees), the true lens distortion and the IMU biases.
+enum class SensorParameter { CameraRoll, CameraPitch, CameraYaw, K1, K2, GyroX, GyroY, GyroZ, AccelX, AccelY, AccelZ };
+SensorParameter sensor_parameter_from_name(const std::string& name);
+
 struct FlightRecordSetup {
   std::shared_ptr<const System> system;
   VectorX parameters;           // all parameter values; the fitted ones are overwritten
@@ -24,12 +30,13 @@ struct FlightRecordSetup {
   SensorConfig sensors;
   std::vector<int> channels;    // indices into sensor_channel_names()
   SimulationOptions options;
+  std::vector<SensorParameter> sensor_parameters;  // theta entries after the fitted system parameters
 };
 
 class FlightOutputSimulator : public OutputSimulator {
  public:
   explicit FlightOutputSimulator(FlightRecordSetup setup);
-  int n_parameters() const override { return static_cast<int>(s_.fitted.size()); }
+  int n_parameters() const override { return static_cast<int>(s_.fitted.size() + s_.sensor_parameters.size()); }
   int n_samples() const override { return static_cast<int>(s_.t_out.size()); }
   int n_outputs() const override { return static_cast<int>(s_.channels.size()); }
   void simulate(const VectorX& theta, MatrixX& Y) override;
@@ -42,6 +49,8 @@ class FlightOutputSimulator : public OutputSimulator {
  private:
   FlightRecordSetup s_;
   Trajectory last_;
+  VectorX last_system_theta_;  // the system part of theta that made last_ (measurement-only trials reuse it)
+  bool have_last_ = false;
 };
 
 }  // namespace alexcore

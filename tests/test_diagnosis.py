@@ -1,0 +1,57 @@
+"""The gap diagnosis on dev pairs (train -> hold-out). The truth files are read
+here only to compare; the diagnosis must never open them. Candidates are
+restricted to keep the suite's time: the verdict must pick the true effect
+among a process and a measurement candidate, and null on the nominal pair."""
+import builtins
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from alexcore.diagnosis import diagnose
+from conftest import SHARED
+
+DEV = SHARED / "flight-data/dev"
+CANDIDATES = ["actuator_lag", "camera_misalignment"]
+
+
+@pytest.fixture
+def no_truth(monkeypatch):
+    real_open, real_read = builtins.open, Path.read_text
+
+    def guarded_open(file, *a, **k):
+        assert not str(file).endswith(".truth.json"), f"the diagnosis opened {file}"
+        return real_open(file, *a, **k)
+
+    def guarded_read(self, *a, **k):
+        assert not str(self).endswith(".truth.json"), f"the diagnosis read {self}"
+        return real_read(self, *a, **k)
+    monkeypatch.setattr(builtins, "open", guarded_open)
+    monkeypatch.setattr(Path, "read_text", guarded_read)
+
+
+def truth_effect(pair):
+    effects = json.loads((DEV / f"dev_{pair}_holdout.truth.json").read_text())["effects"]
+    return effects[0]["name"] if effects else None
+
+
+@pytest.mark.parametrize("pair", ["actuator_lag", "nominal"])
+def test_verdict_names_the_true_effect(pair, no_truth):
+    report = diagnose([DEV / f"dev_{pair}_train"], [DEV / f"dev_{pair}_holdout"], effects=CANDIDATES, progress=False)
+    expected = truth_effect(pair) if pair != "nominal" else None
+    assert report["verdict"]["effect"] == expected
+    for key in ("channels", "segments", "bands"):
+        shares = [d["share"] for d in report["where"][key]]
+        assert abs(sum(shares) - 1.0) < 1e-9 and shares == sorted(shares, reverse=True)
+    cands = report["candidates"]
+    assert {c["effect"] for c in cands} == set(CANDIDATES)
+    for c in cands:
+        assert abs(c["shrink"] - (1 - c["holdout_cost"] / report["baseline"]["holdout_cost"])) < 1e-12
+    if expected:
+        top = cands[0]
+        assert top["effect"] == expected and top["significant"] and top["shrink"] > 0.5
+    else:
+        assert not any(c["significant"] for c in cands)
+        assert report["baseline"]["holdout_cost"] < 1.5   # a well-modelled flight: the noise level
