@@ -39,11 +39,18 @@ def main():
     ref = least_squares(residuals, theta0, method="lm", jac="2-point", xtol=1e-10, ftol=1e-10)
     t_ref = time.perf_counter() - t0
 
+    t0 = time.perf_counter()
+    central = ac.fit(model, t, u, y, params=names, R=R, progress=False, tolerance=1e-8, finite_difference="central")
+    t_central = time.perf_counter() - t0
+
     theta = np.array([ours.parameters[n].value for n in names])
     std = np.array([ours.parameters[n].std for n in names])
     print(f"alexcore.fit:           {t_ours:7.3f} s, {ours.iterations} iterations, cost {ours.cost:.6f}")
     print(f"scipy least_squares lm: {t_ref:7.3f} s, {calls[0]} simulations, nfev {ref.nfev}")
     print(f"max |difference| / CR std: {np.max(np.abs(theta - ref.x) / std):.2e}")
+    theta_c = np.array([central.parameters[n].value for n in names])
+    print(f"alexcore.fit central:   {t_central:7.3f} s, {central.iterations} iterations; "
+          f"max |forward - central| / CR std: {np.max(np.abs(theta - theta_c) / std):.2e}")
     print(f"ratio scipy / alexcore: {t_ref / t_ours:.2f}")
 
 

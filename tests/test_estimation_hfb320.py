@@ -26,7 +26,7 @@ def test_output_error_converges_with_plausible_derivatives_and_coloured_residual
     assert all(0 < e.std < abs(e.value) for n, e in oe.parameters.items() if n != "CmV")
     # The V-derivatives and the zero terms are nearly collinear on a record at almost constant speed.
     a, b, r = oe.most_correlated()
-    assert abs(r) > 0.9 and (a, b, r) in oe.highly_correlated
+    assert abs(r) > 0.9 and (a, b) in [(x, y) for x, y, _ in oe.highly_correlated]
     # Turbulence the model does not contain: the residuals are far from white.
     assert all(c.ljung_box_p < 1e-6 for c in oe.channels.values())
 

@@ -50,7 +50,7 @@ class FilterErrorLikelihood final : public LikelihoodModel {
   }
 
   // R is part of theta (Gauss-Newton on all noise parameters at once): nothing to relax.
-  void update_noise(const VectorX&) override {}
+  bool update_noise(const VectorX&) override { return false; }
 
   double cost_offset() const override {
     double c = 0.0;

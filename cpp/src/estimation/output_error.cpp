@@ -55,10 +55,11 @@ class OutputErrorLikelihood final : public LikelihoodModel {
     return m;
   }
 
-  void update_noise(const VectorX& theta) override {
-    if (!data_->estimate_R) return;
+  bool update_noise(const VectorX& theta) override {
+    if (!data_->estimate_R) return false;
     if (!simulate(theta)) throw SimulationError("the simulation diverges at the current estimate");
     data_->R = residual_variances();
+    return true;
   }
 
   double cost_offset() const override {

@@ -88,6 +88,12 @@ class ModelCost final : public ceres::CostFunction {
     return true;
   }
 
+  // The residuals change with the noise covariances: forget the cached ones.
+  void invalidate() {
+    last_theta_.resize(0);
+    last_J_theta_.resize(0);
+  }
+
   mutable std::exception_ptr error;
 
  private:
@@ -189,12 +195,12 @@ EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& t
   result.cost = previous;
 
   std::string last_run;
+  ModelCost cost(model, options, scale);
   for (int outer = 0; outer < options.max_outer_iterations; ++outer) {
     result.outer_iterations = outer + 1;
     ceres::Problem::Options po;
     po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     ceres::Problem problem(po);
-    ModelCost cost(model, options, scale);
     problem.AddResidualBlock(&cost, nullptr, theta.data());
     for (int i = 0; i < n; ++i) {
       if (options.lower.size() && std::isfinite(options.lower[i]))
@@ -223,10 +229,12 @@ EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& t
       result.warnings.push_back("Levenberg-Marquardt stopped: " + summary.message);
       break;
     }
-    model.update_noise(theta);
-    if (!model.residuals(theta, r)) throw SimulationError("the model cannot be evaluated at the estimate");
+    const bool noise_changed = model.update_noise(theta);
+    if (noise_changed) cost.invalidate();
+    if (!cost.evaluate(theta, r)) throw SimulationError("the model cannot be evaluated at the estimate");
     result.cost = 0.5 * r.squaredNorm() + model.cost_offset();
-    const bool settled = std::abs(previous - result.cost) <= options.tolerance * std::max(1.0, std::abs(result.cost));
+    const bool settled = !noise_changed ||
+                         std::abs(previous - result.cost) <= options.tolerance * std::max(1.0, std::abs(result.cost));
     previous = result.cost;
     if (settled && (summary.termination_type == ceres::CONVERGENCE ||
                     summary.termination_type == ceres::USER_SUCCESS)) {
@@ -242,7 +250,6 @@ EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& t
   if (!result.converged) result.warnings.push_back(result.message);
 
   // Cramer-Rao bounds from the whitened measurement residuals at the estimate.
-  ModelCost cost(model, options, scale);
   MatrixX J;
   if (!cost.jacobian(theta, r, J)) throw SimulationError("the Jacobian cannot be evaluated at the estimate");
   result.cramer_rao = cramer_rao(J.topLeftCorner(model.n_information_residuals(), model.n_information_parameters()),

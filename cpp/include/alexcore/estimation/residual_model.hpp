@@ -35,8 +35,9 @@ class ResidualModel {
 // alternately with theta (relaxation).
 class LikelihoodModel : public ResidualModel {
  public:
-  // Re-estimates the noise covariances at theta (no-op when they are fixed).
-  virtual void update_noise(const VectorX& theta) = 0;
+  // Re-estimates the noise covariances at theta; false when they are fixed
+  // (then one Levenberg-Marquardt run is the whole fit).
+  virtual bool update_noise(const VectorX& theta) = 0;
   // Negative log-likelihood (without the 2*pi constant) = 1/2 |r|^2 + offset.
   virtual double cost_offset() const = 0;
 };
