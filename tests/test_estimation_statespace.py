@@ -202,6 +202,14 @@ def test_bad_input_gives_clear_errors():
     assert model.parameters == START       # inputs untouched
 
 
+def test_fit_plot_is_written_whole(tmp_path):
+    t, u = manoeuvre(10.0)
+    r = ac.fit(longitudinal_model(START), t, u, measured(t, u, seed=8), params=["Ma", "Mq"], progress=False)
+    path = tmp_path / "fit.png"
+    r.plot(path, t)
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and list(tmp_path.iterdir()) == [path]
+
+
 def test_bounds_fixed_noise_and_progress_lines(capfd):
     t, u = manoeuvre(15.0)
     y = measured(t, u, seed=6)

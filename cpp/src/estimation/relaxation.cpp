@@ -150,6 +150,26 @@ class ProgressRelay final : public ceres::IterationCallback {
   EstimationResult& result_;
 };
 
+// Parameters on a bound that the gradient of 1/2|r|^2 pushes outwards. They are held
+// for the next Levenberg-Marquardt run: Ceres projects a step that leaves the box,
+// and with a parameter pinned there the projected steps shrink to nothing. Only
+// the first n_held (reported) parameters: noise parameters at their floor are
+// better left to Ceres' projected line search (measured on y13aus).
+std::vector<int> active_bounds(const ModelCost& cost, const VectorX& theta, const EstimatorOptions& o,
+                               int n_held) {
+  std::vector<int> active;
+  VectorX r;
+  MatrixX J;
+  if (!cost.jacobian(theta, r, J)) return active;
+  const VectorX g = J.transpose() * r;
+  for (int i = 0; i < n_held; ++i) {
+    const bool at_lower = o.lower.size() && theta[i] <= o.lower[i] && g[i] > 0.0;
+    const bool at_upper = o.upper.size() && theta[i] >= o.upper[i] && g[i] < 0.0;
+    if (at_lower || at_upper) active.push_back(i);
+  }
+  return active;
+}
+
 void check_bounds(const VectorX& theta0, const EstimatorOptions& o) {
   const int n = static_cast<int>(theta0.size());
   if ((o.lower.size() && o.lower.size() != n) || (o.upper.size() && o.upper.size() != n))
@@ -208,6 +228,12 @@ EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& t
       if (options.upper.size() && std::isfinite(options.upper[i]))
         problem.SetParameterUpperBound(theta.data(), i, options.upper[i]);
     }
+    const std::vector<int> held = active_bounds(cost, theta, options, model.n_information_parameters());
+    if (static_cast<int>(held.size()) == n) {  // every parameter pinned: nothing left to move
+      result.converged = true;
+      break;
+    }
+    if (!held.empty()) problem.SetManifold(theta.data(), new ceres::SubsetManifold(n, held));
     ProgressRelay relay(cost, theta, model.cost_offset(), outer, 0.1 * options.tolerance, progress, result);
     ceres::Solver::Options so;
     so.minimizer_type = ceres::TRUST_REGION;
@@ -233,8 +259,9 @@ EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& t
     if (noise_changed) cost.invalidate();
     if (!cost.evaluate(theta, r)) throw SimulationError("the model cannot be evaluated at the estimate");
     result.cost = 0.5 * r.squaredNorm() + model.cost_offset();
-    const bool settled = !noise_changed ||
-                         std::abs(previous - result.cost) <= options.tolerance * std::max(1.0, std::abs(result.cost));
+    const bool settled = (!noise_changed || std::abs(previous - result.cost) <=
+                                                options.tolerance * std::max(1.0, std::abs(result.cost))) &&
+                         active_bounds(cost, theta, options, model.n_information_parameters()) == held;
     previous = result.cost;
     if (settled && (summary.termination_type == ceres::CONVERGENCE ||
                     summary.termination_type == ceres::USER_SUCCESS)) {
