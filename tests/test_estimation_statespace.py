@@ -180,6 +180,25 @@ def test_diverging_trial_simulations_are_backed_off():
                progress=False)
 
 
+def test_an_error_raised_in_f_propagates_unchanged():
+    calls = []
+
+    def f(t, x, u, p):
+        calls.append(t)
+        if len(calls) > 5000:
+            raise ZeroDivisionError("user bug in f")
+        return longitudinal_f(t, x, u, p)
+
+    t, u = manoeuvre(10.0)
+    model = ac.StateSpaceModel(["V", "alpha", "q", "theta"], ["de"], ["V", "alpha", "q", "theta", "qdot"],
+                               START, f, longitudinal_h, [0.0] * 4)
+    with pytest.raises(ZeroDivisionError, match="user bug"):
+        ac.fit(model, t, u, measured(t, u, seed=9), params=["Ma", "Mq"], progress=False)
+    with pytest.raises(RuntimeError, match="stop"):
+        ac.fit(longitudinal_model(START), t, u, measured(t, u, seed=9), params=["Ma"],
+               progress=lambda info: (_ for _ in ()).throw(RuntimeError("stop")))
+
+
 def test_bad_input_gives_clear_errors():
     t, u = manoeuvre(10.0)
     y = measured(t, u, seed=5)

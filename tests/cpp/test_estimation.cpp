@@ -185,3 +185,48 @@ TEST(Statistics, ChiSquareSurvivalAndWhiteness) {
   EXPECT_NEAR(s.autocorrelation[0], 0.9, 0.05);
   EXPECT_NEAR(w.theil, 1.0, 1e-12);  // model output zero: Theil's U is 1
 }
+
+namespace {
+// y = a exp(-b t) with its own sensitivities: the estimator must use them.
+class Decay final : public OutputSimulator {
+ public:
+  int n_parameters() const override { return 2; }
+  int n_samples() const override { return 50; }
+  int n_outputs() const override { return 1; }
+  void simulate(const VectorX& th, MatrixX& Y) override {
+    ++simulations;
+    Y.resize(50, 1);
+    for (int k = 0; k < 50; ++k) Y(k, 0) = th[0] * std::exp(-th[1] * 0.1 * k);
+  }
+  bool sensitivities(const VectorX& th, MatrixX& Y, std::vector<MatrixX>& dY) override {
+    ++sensitivity_calls;
+    simulate(th, Y);
+    dY.assign(2, MatrixX(50, 1));
+    for (int k = 0; k < 50; ++k) {
+      const double t = 0.1 * k, e = std::exp(-th[1] * t);
+      dY[0](k, 0) = e;
+      dY[1](k, 0) = -th[0] * t * e;
+    }
+    return true;
+  }
+  int simulations = 0, sensitivity_calls = 0;
+};
+}  // namespace
+
+TEST(OutputError, UsesTheSimulatorsOwnSensitivities) {
+  Decay sim;
+  MatrixX Y;
+  sim.simulate((VectorX(2) << 2.0, 0.7).finished(), Y);
+  std::mt19937 gen(9);
+  std::normal_distribution<double> n(0.0, 0.01);
+  for (int k = 0; k < 50; ++k) Y(k, 0) += n(gen);
+  sim.simulations = 0;
+  OutputErrorOptions o;
+  const EstimationResult r = estimate_output_error(sim, Y, (VectorX(2) << 1.0, 0.3).finished(), o);
+  ASSERT_TRUE(r.converged) << r.message;
+  EXPECT_GT(sim.sensitivity_calls, 2);
+  // No finite differences: one simulation per residual evaluation or sensitivity call.
+  EXPECT_LT(sim.simulations, 4 * (r.iterations + 4));
+  EXPECT_NEAR(r.theta[0], 2.0, 4.0 * r.cramer_rao.std[0]);
+  EXPECT_NEAR(r.theta[1], 0.7, 4.0 * r.cramer_rao.std[1]);
+}
