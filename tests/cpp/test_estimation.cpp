@@ -147,8 +147,8 @@ TEST(FilterError, RecoversDerivativesUnderProcessNoise) {
   }
   FilterErrorOptions o;
   o.process_noise_states = {1};
-  EstimationResult r = estimate_filter_error(std::make_shared<ShortPeriod>(), rec, Y, 1.2 * kTrue, VectorX::Zero(2),
-                                             {0, 1, 2, 3}, o);
+  ShortPeriod model;  // owned by the caller
+  EstimationResult r = estimate_filter_error(model, rec, Y, 1.2 * kTrue, VectorX::Zero(2), {0, 1, 2, 3}, o);
   expect_recovered(r);
   EXPECT_NEAR(r.process_noise[1], Fq, 0.5 * Fq);
   EXPECT_EQ(r.process_noise[0], 0.0);

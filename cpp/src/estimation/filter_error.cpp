@@ -285,4 +285,13 @@ EstimationResult estimate_filter_error(std::shared_ptr<StateSpaceSystem> system,
   return result;
 }
 
+EstimationResult estimate_filter_error(StateSpaceSystem& system, const StateSpaceRecord& record,
+                                       const MatrixX& Y_measured, const VectorX& p, const VectorX& x0,
+                                       const std::vector<int>& free_parameters, const FilterErrorOptions& options,
+                                       const ProgressCallback& progress) {
+  // Not owned: clones made for parallel differences are owned by the estimator.
+  std::shared_ptr<StateSpaceSystem> borrowed(&system, [](StateSpaceSystem*) {});
+  return estimate_filter_error(borrowed, record, Y_measured, p, x0, free_parameters, options, progress);
+}
+
 }  // namespace alexcore

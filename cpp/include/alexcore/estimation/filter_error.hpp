@@ -33,5 +33,10 @@ EstimationResult estimate_filter_error(std::shared_ptr<StateSpaceSystem> system,
                                        const std::vector<int>& free_parameters,
                                        const FilterErrorOptions& options,
                                        const ProgressCallback& progress = {});
+// The same for a system the caller owns (it must outlive the call).
+EstimationResult estimate_filter_error(StateSpaceSystem& system, const StateSpaceRecord& record,
+                                       const MatrixX& Y_measured, const VectorX& p, const VectorX& x0,
+                                       const std::vector<int>& free_parameters, const FilterErrorOptions& options,
+                                       const ProgressCallback& progress = {});
 
 }  // namespace alexcore
