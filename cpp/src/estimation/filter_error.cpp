@@ -50,7 +50,7 @@ class FilterErrorLikelihood final : public LikelihoodModel {
   }
 
   // R is part of theta (Gauss-Newton on all noise parameters at once): nothing to relax.
-  void update_noise(const VectorX&) override {}
+  bool update_noise(const VectorX&) override { return false; }
 
   double cost_offset() const override {
     double c = 0.0;
@@ -283,6 +283,15 @@ EstimationResult estimate_filter_error(std::shared_ptr<StateSpaceSystem> system,
     result.channels.push_back(channel_statistics(result.residuals.col(j), Y_measured.col(j), pass.predicted.col(j),
                                                  options.max_lag));
   return result;
+}
+
+EstimationResult estimate_filter_error(StateSpaceSystem& system, const StateSpaceRecord& record,
+                                       const MatrixX& Y_measured, const VectorX& p, const VectorX& x0,
+                                       const std::vector<int>& free_parameters, const FilterErrorOptions& options,
+                                       const ProgressCallback& progress) {
+  // Not owned: clones made for parallel differences are owned by the estimator.
+  std::shared_ptr<StateSpaceSystem> borrowed(&system, [](StateSpaceSystem*) {});
+  return estimate_filter_error(borrowed, record, Y_measured, p, x0, free_parameters, options, progress);
 }
 
 }  // namespace alexcore
