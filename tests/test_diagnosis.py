@@ -3,11 +3,9 @@ here only to compare; the diagnosis must never open them. Candidates are
 restricted to keep the suite's time: the verdict must pick the true effect
 among a process and a measurement candidate, and null on the nominal pair."""
 import builtins
-import io
 import json
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from alexcore.diagnosis import diagnose
@@ -37,10 +35,14 @@ def truth_effect(pair):
     return effects[0]["name"] if effects else None
 
 
-@pytest.mark.parametrize("pair", ["actuator_lag", "nominal"])
+PAIRS = ["actuator_lag", "nominal"]
+EXPECTED = {pair: truth_effect(pair) for pair in PAIRS}   # read before the guard is on
+
+
+@pytest.mark.parametrize("pair", PAIRS)
 def test_verdict_names_the_true_effect(pair, no_truth):
     report = diagnose([DEV / f"dev_{pair}_train"], [DEV / f"dev_{pair}_holdout"], effects=CANDIDATES, progress=False)
-    expected = truth_effect(pair) if pair != "nominal" else None
+    expected = EXPECTED[pair]
     assert report["verdict"]["effect"] == expected
     for key in ("channels", "segments", "bands"):
         shares = [d["share"] for d in report["where"][key]]
