@@ -81,22 +81,21 @@ def system_to_mjcf(desc: SystemDescription, path=None, params: dict | None = Non
     return xml, ctrl
 
 
-def qpos_from_q(model, q) -> np.ndarray:
-    """alexcore q (quaternions x y z w) to MuJoCo qpos (w x y z)."""
-    qpos = np.array(q, float)
+def _roll_quaternions(model, x, shift: int) -> np.ndarray:
+    out = np.array(x, float)
     for i in range(model.nbodies):
         b = model.body(i)
         k = {"free": b["idx_q"] + 3, "spherical": b["idx_q"]}.get(b["joint"])
         if k is not None:
-            qpos[k:k + 4] = np.roll(q[k:k + 4], 1)
-    return qpos
+            out[k:k + 4] = np.roll(out[k:k + 4], shift)
+    return out
+
+
+def qpos_from_q(model, q) -> np.ndarray:
+    """alexcore q (quaternions x y z w) to MuJoCo qpos (w x y z)."""
+    return _roll_quaternions(model, q, 1)
 
 
 def q_from_qpos(model, qpos) -> np.ndarray:
-    q = np.array(qpos, float)
-    for i in range(model.nbodies):
-        b = model.body(i)
-        k = {"free": b["idx_q"] + 3, "spherical": b["idx_q"]}.get(b["joint"])
-        if k is not None:
-            q[k:k + 4] = np.roll(qpos[k:k + 4], -1)
-    return q
+    """MuJoCo qpos (quaternions w x y z) to alexcore q (x y z w)."""
+    return _roll_quaternions(model, qpos, -1)
