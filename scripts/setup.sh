@@ -21,4 +21,6 @@ python3 -m pip install -q "scikit-build-core>=0.10" "nanobind>=2.0"
 # --no-build-isolation: build against the nanobind and scikit-build-core just installed,
 # so that a machine without a wheel cache does not fetch them twice.
 python3 -m pip install -q --no-build-isolation ".[test]"
+# pyenv puts console scripts on PATH through shims made by a rehash.
+if command -v pyenv >/dev/null 2>&1; then pyenv rehash || true; fi
 echo "alexcore setup: done ($(python3 -c 'import alexcore; print(alexcore.__version__)'))"
