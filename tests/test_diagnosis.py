@@ -35,7 +35,7 @@ def truth_effect(pair):
     return effects[0]["name"] if effects else None
 
 
-PAIRS = ["actuator_lag", "nominal"]
+PAIRS = ["actuator_lag", "camera_misalignment", "nominal"]
 EXPECTED = {pair: truth_effect(pair) for pair in PAIRS}   # read before the guard is on
 
 
