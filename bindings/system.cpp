@@ -161,7 +161,8 @@ void bind_system(nb::module_& m) {
       }, "name"_a, "body_a"_a, "point_a"_a, "body_b"_a, "point_b"_a, "input"_a, "F0"_a, "k"_a, "gain"_a = 1.0)
       .def("add_parafoil_aerodynamics", [](System& s, const std::string& name, int canopy, const Vector3& cg, const Matrix3& axes,
                                            int capsule, nb::dict coeffs, const std::string& dl, const std::string& dr,
-                                           nb::handle wind_speed, nb::handle wind_from, std::vector<std::string> gusts, bool isa) {
+                                           nb::handle wind_speed, nb::handle wind_from, std::vector<std::string> gusts, bool isa,
+                                           nb::handle wind_north, nb::handle wind_east) {
         check_body_or_world(s, canopy, name);
         check_body_or_world(s, capsule, name);
         auto e = std::make_shared<ParafoilAerodynamics>();
@@ -174,13 +175,16 @@ void bind_system(nb::module_& m) {
         }
         e->wind.speed = param_ref(s, wind_speed);
         e->wind.from_deg = param_ref(s, wind_from);
+        e->wind.north = param_ref(s, wind_north);
+        e->wind.east = param_ref(s, wind_east);
         if (!gusts.empty()) {
           if (gusts.size() != 3) throw ModelError("force '" + name + "': gusts need three input channels (u, v, w)");
           e->wind.gust_u = s.input_index(gusts[0]); e->wind.gust_v = s.input_index(gusts[1]); e->wind.gust_w = s.input_index(gusts[2]);
         }
         add_force(s, e);
       }, "name"_a, "canopy"_a, "canopy_cg"_a, "canopy_axes"_a, "capsule"_a, "coefficients"_a, "delta_l"_a, "delta_r"_a,
-         "wind_speed"_a, "wind_from_deg"_a, "gust_inputs"_a = std::vector<std::string>(), "isa"_a = false)
+         "wind_speed"_a, "wind_from_deg"_a, "gust_inputs"_a = std::vector<std::string>(), "isa"_a = false,
+         "wind_north"_a = 0.0, "wind_east"_a = 0.0)
       .def("add_apparent_mass", [](System& s, const std::string& name, int canopy, const Vector3& cg, const Matrix3& axes,
                                    nb::handle scale, nb::handle a_star, nb::handle t_star, nb::handle rho, nb::handle b, nb::handle c) {
         check_body_or_world(s, canopy, name);

@@ -12,7 +12,7 @@ from alexcore.diagnosis import diagnose
 from conftest import SHARED
 
 DEV = SHARED / "flight-data/dev"
-CANDIDATES = ["actuator_lag", "camera_misalignment"]
+CANDIDATES = ["actuator_lag", "camera_misalignment", "steady_wind"]
 
 
 @pytest.fixture
@@ -35,7 +35,7 @@ def truth_effect(pair):
     return effects[0]["name"] if effects else None
 
 
-PAIRS = ["actuator_lag", "camera_misalignment", "nominal"]
+PAIRS = ["actuator_lag", "camera_misalignment", "steady_wind", "nominal"]
 EXPECTED = {pair: truth_effect(pair) for pair in PAIRS}   # read before the guard is on
 
 
@@ -54,6 +54,9 @@ def test_verdict_names_the_true_effect(pair, no_truth):
     if expected:
         top = cands[0]
         assert top["effect"] == expected and top["significant"] and top["shrink"] > 0.5
+    if expected == "steady_wind":   # 4 m/s from 270 deg: blowing east
+        wind = top["params"]
+        assert abs(wind["east_ms"]["value"] - 4.0) < 0.5 and abs(wind["north_ms"]["value"]) < 0.5
     else:
         assert not any(c["significant"] for c in cands)
         assert report["baseline"]["holdout_cost"] < 1.5   # a well-modelled flight: the noise level

@@ -12,7 +12,7 @@ double isa_density(double h) {
 
 Vector3 WindModel::at(const VectorX& p, const VectorX& u, double heading) const {
   const double from = from_deg(p) * M_PI / 180.0;
-  Vector3 w(-speed(p) * std::cos(from), -speed(p) * std::sin(from), 0.0);  // blowing from `from`
+  Vector3 w(-speed(p) * std::cos(from) + north(p), -speed(p) * std::sin(from) + east(p), 0.0);  // blowing from `from`
   if (gust_u >= 0) {
     const double ch = std::cos(heading), sh = std::sin(heading);
     const double gu = u[gust_u], gv = u[gust_v], gw = u[gust_w];

@@ -166,13 +166,14 @@ def diagnose(train, holdout, effects=None, progress=True) -> dict:
         cand = CONFIG["candidates"][name]
         t0 = time.perf_counter()
         params = nominal + list(cand["params"])
-        start = {**base.fitted_values, **cand["params"]}
+        start = {**base.fitted_values, **cand.get("fixed", {}), **cand["params"]}
         bounds = {k: tuple(v) for k, v in cand.get("bounds", {}).items()}
         effect = [{"name": name, "params": {}}]
         try:
             fit = fit_records(train, params=params, channels=channels, effects=effect, start=start, bounds=bounds,
                               max_iterations=CONFIG["max_iterations"], progress=False, noise="record")
-            flight = Flight.build(effects=[e for e in effect if name not in MEASUREMENT_EFFECTS])
+            flight = Flight.build(effects=[e for e in effect if name not in MEASUREMENT_EFFECTS],
+                                  params=cand.get("fixed", {}))
             runs = simulate_records(flight, holdout, fit.fitted_values, channels, effect)
         except (RuntimeError, ValueError) as e:
             say(f"{name}: refit failed ({e}); not significant")

@@ -209,7 +209,8 @@ class Flight:
         v_can = _core.point_velocity(d, can, cg)
         names = list(self.system.parameter_names)
         wind_speed, wind_from = p[names.index("steady_wind.speed_ms")], math.radians(p[names.index("steady_wind.from_deg")])
-        wind = -wind_speed * np.array([math.cos(wind_from), math.sin(wind_from), 0.0])
+        wind = -wind_speed * np.array([math.cos(wind_from), math.sin(wind_from), 0.0]) + np.array(
+            [p[names.index("steady_wind.north_ms")], p[names.index("steady_wind.east_ms")], 0.0])
         Rc, _ = d.oMi[can]
         va = Rc.T @ (v_can - wind)
         hs = float(np.hypot(*v_world[:2]))

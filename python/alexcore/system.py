@@ -120,7 +120,7 @@ def _add_to_core(sys: _core.System, e: dict):
     elif kind == "parafoil_aero":
         sys.add_parafoil_aerodynamics(e["name"], e["canopy"], e["canopy_cg"], e["canopy_axes"], e["capsule"],
                                       e["coefficients"], e["delta_l"], e["delta_r"], e["wind_speed"], e["wind_from_deg"],
-                                      e["gusts"], e["isa"])
+                                      e["gusts"], e["isa"], e.get("wind_north", 0.0), e.get("wind_east", 0.0))
     elif kind == "apparent_mass":
         sys.add_apparent_mass(e["name"], e["canopy"], e["canopy_cg"], e["canopy_axes"], e["scale"], e["a_star"],
                               e["t_star"], e["rho"], e["b"], e["c"])
@@ -209,7 +209,8 @@ def load_system(path_or_dict=None, source: str | None = None) -> SystemDescripti
             if kind == "parafoil_aero":
                 e.update(capsule=desc.body(f.get("capsule", "capsule")), delta_l=f.get("delta_l", "delta_l"),
                          delta_r=f.get("delta_r", "delta_r"), wind_speed=val("wind_speed"),
-                         wind_from_deg=val("wind_from_deg"), gusts=list(f.get("gusts", [])),
+                         wind_from_deg=val("wind_from_deg"), wind_north=val("wind_north"), wind_east=val("wind_east"),
+                         gusts=list(f.get("gusts", [])),
                          isa=f.get("atmosphere", "constant") == "isa",
                          coefficients={k: val(k, k) for k in _core.parafoil_parameter_names()})
             else:

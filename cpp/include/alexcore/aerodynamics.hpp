@@ -15,6 +15,7 @@ double isa_density(double altitude_m);
 // as input channels, turned by the capsule's current heading.
 struct WindModel {
   ParamRef speed, from_deg;
+  ParamRef north, east;  // added components [m/s] (what a fit estimates: linear, well scaled)
   int gust_u = -1, gust_v = -1, gust_w = -1;  // input channels, -1: none
   Vector3 at(const VectorX& p, const VectorX& u, double capsule_heading) const;
 };
