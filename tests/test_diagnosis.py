@@ -54,9 +54,9 @@ def test_verdict_names_the_true_effect(pair, no_truth):
     if expected:
         top = cands[0]
         assert top["effect"] == expected and top["significant"] and top["shrink"] > 0.5
-    if expected == "steady_wind":   # 4 m/s from 270 deg: blowing east
-        wind = top["params"]
-        assert abs(wind["east_ms"]["value"] - 4.0) < 0.5 and abs(wind["north_ms"]["value"]) < 0.5
+        if expected == "steady_wind":   # 4 m/s from 270 deg: blowing east
+            wind = top["params"]
+            assert abs(wind["east_ms"]["value"] - 4.0) < 0.5 and abs(wind["north_ms"]["value"]) < 0.5
     else:
         assert not any(c["significant"] for c in cands)
         assert report["baseline"]["holdout_cost"] < 1.5   # a well-modelled flight: the noise level
