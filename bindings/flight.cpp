@@ -11,6 +11,8 @@ using namespace nb::literals;
 using namespace alexcore;
 
 void bind_flight(nb::module_& m) {
+  m.def("sensor_parameter_names", &sensor_parameter_names,
+        "Names of the measurement-side parameters a flight fit may add (effect.param).");
   nb::class_<FlightOutputSimulator, OutputSimulator>(m, "FlightOutputSimulator",
       "One flight record for the estimator: theta -> trim -> DAE along the record's inputs -> sensor channels.")
       .def("__init__", [](FlightOutputSimulator* self, const System& system, const VectorX& parameters,

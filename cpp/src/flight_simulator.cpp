@@ -36,8 +36,8 @@ State FlightOutputSimulator::initial_state(const VectorX& p) const {
   return State{st.q, st.v, VectorX()};
 }
 
-SensorParameter sensor_parameter_from_name(const std::string& n) {
-  static const std::pair<const char*, SensorParameter> names[] = {
+namespace {
+const std::pair<const char*, SensorParameter> kSensorParameterNames[] = {
       {"camera_misalignment.droll_deg", SensorParameter::CameraRoll},
       {"camera_misalignment.dpitch_deg", SensorParameter::CameraPitch},
       {"camera_misalignment.dyaw_deg", SensorParameter::CameraYaw},
@@ -45,7 +45,16 @@ SensorParameter sensor_parameter_from_name(const std::string& n) {
       {"imu_bias.gyro_x", SensorParameter::GyroX}, {"imu_bias.gyro_y", SensorParameter::GyroY},
       {"imu_bias.gyro_z", SensorParameter::GyroZ}, {"imu_bias.accel_x", SensorParameter::AccelX},
       {"imu_bias.accel_y", SensorParameter::AccelY}, {"imu_bias.accel_z", SensorParameter::AccelZ}};
-  for (const auto& [name, id] : names)
+}  // namespace
+
+std::vector<std::string> sensor_parameter_names() {
+  std::vector<std::string> out;
+  for (const auto& [name, id] : kSensorParameterNames) out.push_back(name);
+  return out;
+}
+
+SensorParameter sensor_parameter_from_name(const std::string& n) {
+  for (const auto& [name, id] : kSensorParameterNames)
     if (n == name) return id;
   throw ModelError("unknown measurement parameter '" + n + "'");
 }

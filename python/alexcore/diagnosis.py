@@ -13,7 +13,6 @@ significant and the added parameters pay on data they were not fitted to.
 """
 from __future__ import annotations
 
-import math
 import sys
 import time
 
@@ -75,7 +74,6 @@ def _where(runs, z2s, channels, rate_hz):
     s = sum(x["share"] for x in segs) or 1.0
     for x in segs:
         x["share"] /= s   # samples outside every segment are left out
-    bands = []
     energy = np.zeros(len(CONFIG["bands_hz"]))
     for (rec, M, Y) in runs:
         for j, c in enumerate(channels):

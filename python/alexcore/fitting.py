@@ -67,9 +67,7 @@ def _records(records) -> list[Record]:
 
 
 # Measurement-side parameters (the sensor model's, not the system's), fitted after the system's.
-SENSOR_PARAMETERS = ("camera_misalignment.droll_deg", "camera_misalignment.dpitch_deg", "camera_misalignment.dyaw_deg",
-                     "lens_distortion.k1", "lens_distortion.k2", "imu_bias.gyro_x", "imu_bias.gyro_y",
-                     "imu_bias.gyro_z", "imu_bias.accel_x", "imu_bias.accel_y", "imu_bias.accel_z")
+SENSOR_PARAMETERS = tuple(_core.sensor_parameter_names())
 
 
 def _parameter_names(flight: Flight, params) -> list[str]:
@@ -136,7 +134,6 @@ def holdout_statistics(flight: Flight, records, fitted: dict, channels: list[str
     RMS / Theil of records not used in the fit, simulated with their own inputs."""
     cost, n = 0.0, 0
     sq = {c: [] for c in channels}
-    theil_num = {c: 0.0 for c in channels}
     theil_den = {c: [0.0, 0.0] for c in channels}
     for rec, M, Y in simulate_records(flight, records, fitted, channels, effects):
         E = M - Y
@@ -146,7 +143,6 @@ def holdout_statistics(flight: Flight, records, fitted: dict, channels: list[str
             cost += 0.5 * np.sum(e**2) / R[j, j] + 0.5 * ok.sum() * math.log(R[j, j])
             n += ok.sum()
             sq[c].append(e**2)
-            theil_num[c] += np.sum(e**2)
             theil_den[c][0] += np.sum(M[ok, j] ** 2)
             theil_den[c][1] += np.sum(Y[ok, j] ** 2)
     out = {"cost": float(cost / max(n, 1)), "channels": {}}

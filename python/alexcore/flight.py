@@ -133,7 +133,7 @@ class Flight:
         system = desc.system
         flight = cls(desc, system, effects, params)
         if rigid:
-            flight.system = _core.lock_relative_motion(system, flight._design_trim_configuration())
+            flight.system = _core.lock_relative_motion(system, _core.neutral(system.model))
         return flight
 
     # Parameters ---------------------------------------------------------
@@ -179,9 +179,6 @@ class Flight:
         return series[: len(t)]
 
     # Trim ---------------------------------------------------------------
-    def _design_trim_configuration(self) -> np.ndarray:
-        return _core.neutral(self.system.model)
-
     def trim(self, delta_l: float = 0.0, delta_r: float = 0.0, heading: float = 0.0,
              position=(0.0, 0.0, 150.0), params: dict | None = None) -> TrimState:
         """Steady glide for constant strokes: v' = 0 with the capsule's linear

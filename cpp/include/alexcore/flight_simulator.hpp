@@ -5,6 +5,7 @@
 #pragma once
 
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "alexcore/dae.hpp"
@@ -18,6 +19,7 @@ namespace alexcore {
 // degrees), the true lens distortion and the IMU biases.
 enum class SensorParameter { CameraRoll, CameraPitch, CameraYaw, K1, K2, GyroX, GyroY, GyroZ, AccelX, AccelY, AccelZ };
 SensorParameter sensor_parameter_from_name(const std::string& name);
+std::vector<std::string> sensor_parameter_names();
 
 struct FlightRecordSetup {
   std::shared_ptr<const System> system;
