@@ -236,7 +236,8 @@ void bind_system(nb::module_& m) {
       .def_rw("atol_v", &SimulationOptions::atol_v)
       .def_rw("max_step", &SimulationOptions::max_step)
       .def_rw("max_steps", &SimulationOptions::max_steps)
-      .def_rw("max_wall_s", &SimulationOptions::max_wall_s);
+      .def_rw("max_wall_s", &SimulationOptions::max_wall_s)
+      .def_rw("newton_coefficient", &SimulationOptions::newton_coefficient);
 
   m.def("simulate_dae", [](const System& s, const VectorX& p, const InputTable& in, const VectorX& q0, const VectorX& v0,
                            const VectorX& t_out, const SimulationOptions& opt, const VectorX& z0) {

@@ -25,6 +25,9 @@ DaeWorkspace::DaeWorkspace(const System& s, const VectorX& params, const InputTa
   w.setZero(nv);
   G.setZero(layout.nc, nv);
   zdot.setZero(layout.nz);
+  yj.setZero(layout.size());
+  ypj.setZero(layout.size());
+  rj.setZero(layout.size());
 }
 
 bool dae_residual(DaeWorkspace& ws, double t, const double* y, const double* yp, double* r) {

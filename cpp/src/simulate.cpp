@@ -18,6 +18,8 @@ struct IdaRun {
   DaeWorkspace ws;
   std::string last_error, callback_error;
   bool out_of_time = false;
+  void* mem = nullptr;  // for the error weights and step size the Jacobian needs
+  N_Vector ewt = nullptr;
   IdaRun(const System& s, const VectorX& p, const InputTable& in) : ws(s, p, in) {}
 };
 
@@ -36,6 +38,21 @@ int residual_fn(sunrealtype t, N_Vector y, N_Vector yp, N_Vector r, void* user) 
   }
 }
 
+int jacobian_fn(sunrealtype t, sunrealtype cj, N_Vector y, N_Vector yp, N_Vector r, SUNMatrix J, void* user,
+                N_Vector, N_Vector, N_Vector) {
+  auto* run = static_cast<IdaRun*>(user);
+  sunrealtype h = 0.0;
+  IDAGetCurrentStep(run->mem, &h);
+  IDAGetErrWeights(run->mem, run->ewt);
+  try {
+    return dae_jacobian(run->ws, t, cj, h, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), N_VGetArrayPointer(r),
+                        N_VGetArrayPointer(run->ewt), SUNDenseMatrix_Data(J)) ? 0 : 1;
+  } catch (const std::exception& e) {
+    run->callback_error = e.what();
+    return -1;
+  }
+}
+
 void error_fn(int, const char* module, const char* function, char* msg, void* user) {
   auto* run = static_cast<IdaRun*>(user);
   run->last_error = std::string(module) + "/" + function + ": " + msg;
@@ -44,7 +61,7 @@ void error_fn(int, const char* module, const char* function, char* msg, void* us
 // SUNDIALS objects, freed in reverse order of creation.
 struct Ida {
   SUNContext ctx = nullptr;
-  N_Vector y = nullptr, yp = nullptr, atol = nullptr, id = nullptr;
+  N_Vector y = nullptr, yp = nullptr, atol = nullptr, id = nullptr, ewt = nullptr;
   SUNMatrix A = nullptr;
   SUNLinearSolver LS = nullptr;
   void* mem = nullptr;
@@ -52,7 +69,7 @@ struct Ida {
     if (mem) IDAFree(&mem);
     if (LS) SUNLinSolFree(LS);
     if (A) SUNMatDestroy(A);
-    for (N_Vector v : {y, yp, atol, id})
+    for (N_Vector v : {y, yp, atol, id, ewt})
       if (v) N_VDestroy(v);
     if (ctx) SUNContext_Free(&ctx);
   }
@@ -111,6 +128,7 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
   ida.yp = N_VNew_Serial(N, ida.ctx);
   ida.atol = N_VNew_Serial(N, ida.ctx);
   ida.id = N_VNew_Serial(N, ida.ctx);
+  ida.ewt = N_VNew_Serial(N, ida.ctx);
   Eigen::Map<VectorX> y(N_VGetArrayPointer(ida.y), N), yp(N_VGetArrayPointer(ida.yp), N);
   Eigen::Map<VectorX> atol(N_VGetArrayPointer(ida.atol), N), id(N_VGetArrayPointer(ida.id), N);
   y.setZero();
@@ -143,6 +161,9 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
   ida.A = SUNDenseMatrix(N, N, ida.ctx);
   ida.LS = eigen_dense_linear_solver(ida.ctx, N);
   check_flag(IDASetLinearSolver(ida.mem, ida.LS, ida.A), "IDASetLinearSolver");
+  run.mem = ida.mem;
+  run.ewt = ida.ewt;
+  check_flag(IDASetJacFn(ida.mem, jacobian_fn), "IDASetJacFn");
   check_flag(IDASetId(ida.mem, ida.id), "IDASetId");
   check_flag(IDASetSuppressAlg(ida.mem, SUNTRUE), "IDASetSuppressAlg");
   check_flag(IDASetMaxNumSteps(ida.mem, opt.max_steps), "IDASetMaxNumSteps");
@@ -157,6 +178,14 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
   // change of the step size cut the residual evaluations by a third.
   check_flag(IDASetMaxNonlinIters(ida.mem, 8), "IDASetMaxNonlinIters");
   check_flag(IDASetDeltaCjLSetup(ida.mem, 0.5), "IDASetDeltaCjLSetup");
+  // Newton converged 30x tighter than IDA's default (0.33): the error test no
+  // longer sees Newton's leftovers, so it fails less and steps are longer.
+  // Measured on the 120 s ALEX mechanism at rtol 1e-6: steps 6421 -> 3176,
+  // residuals 16375 -> 9787, drift 1.4e-8 -> 1.5e-9 m. Below rtol 1e-8 the
+  // tight test meets the round-off floor of the iteration matrix (IDA fails
+  // at t0), so there IDA's default stays.
+  const double newton = opt.newton_coefficient > 0 ? opt.newton_coefficient : (opt.rtol >= 1e-8 ? 0.01 : 0.33);
+  check_flag(IDASetNonlinConvCoef(ida.mem, newton), "IDASetNonlinConvCoef");
 
   Trajectory tr;
   const int n_out = static_cast<int>(t_out.size());

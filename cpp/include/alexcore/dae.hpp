@@ -27,6 +27,7 @@ struct SimulationOptions {
   double max_step = 0.0;  // 0: the input table's smallest spacing (so no input change is stepped over)
   long max_steps = 2'000'000;  // over the whole run
   double max_wall_s = 0.0;     // 0: no limit; else the run ends with SimulationError
+  double newton_coefficient = 0.0;  // IDA's Newton convergence coefficient; 0: 0.01, or 0.33 below rtol 1e-8
 };
 
 struct SimulationStats {
@@ -73,6 +74,7 @@ struct DaeWorkspace {
   Data data;
   std::vector<Force> fext;
   VectorX tau_f, u, g, q, v, qd, vd, w, zdot;
+  VectorX yj, ypj, rj;  // the Jacobian's perturbed arguments and residual
   MatrixX G;
   long evals = 0;
   std::chrono::steady_clock::time_point deadline;
@@ -81,6 +83,13 @@ struct DaeWorkspace {
 
 // F(t, y, y') for IDA; returns false if it is not finite (IDA then cuts the step).
 bool dae_residual(DaeWorkspace& ws, double t, const double* y, const double* yp, double* r);
+
+// The iteration matrix dF/dy + cj dF/dy' for IDA (N x N, column-major into J):
+// difference quotients with IDA's increments (h the step, ewt the error
+// weights) in the q, v and z columns; the lambda and mu columns analytic.
+// Returns false if a residual is not finite.
+bool dae_jacobian(DaeWorkspace& ws, double t, double cj, double h, const double* y, const double* yp,
+                  const double* r, const double* ewt, double* J);
 
 // Constraint violation of g in metres (coincidence, distance rows) and radians (perpendicularity rows).
 void constraint_drift(const System& sys, const VectorX& g, double& metres, double& radians);

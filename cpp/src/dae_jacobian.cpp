@@ -1,0 +1,53 @@
+#include <cmath>
+#include <limits>
+
+#include "alexcore/algorithms.hpp"
+#include "alexcore/dae.hpp"
+
+namespace alexcore {
+
+bool dae_jacobian(DaeWorkspace& ws, double t, double cj, double h, const double* y, const double* yp,
+                  const double* r, const double* ewt, double* J) {
+  const DaeLayout& L = ws.layout;
+  const int N = L.size();
+  Eigen::Map<MatrixX> jac(J, N, N);  // column-major, as SUNDIALS' dense matrix
+  jac.setZero();
+
+  // Differential columns (q, v, z): IDA's own difference quotients, y_j and
+  // y'_j moved together so that one residual gives dF/dy_j + cj dF/dy'_j.
+  const double srur = std::sqrt(std::numeric_limits<double>::epsilon());
+  ws.yj = Eigen::Map<const VectorX>(y, N);
+  ws.ypj = Eigen::Map<const VectorX>(yp, N);
+  const Eigen::Map<const VectorX> r0(r, N);
+  for (int j = 0; j < L.ilambda(); ++j) {
+    double inc = std::max(srur * std::max(std::abs(y[j]), std::abs(h * yp[j])), 1.0 / ewt[j]);
+    if (h * yp[j] < 0) inc = -inc;
+    inc = (y[j] + inc) - y[j];
+    ws.yj[j] += inc;
+    ws.ypj[j] += cj * inc;
+    if (!dae_residual(ws, t, ws.yj.data(), ws.ypj.data(), ws.rj.data())) return false;
+    jac.col(j) = (ws.rj - r0) / inc;
+    ws.yj[j] = y[j];
+    ws.ypj[j] = yp[j];
+  }
+
+  // Multiplier columns: F is linear in lambda and mu and free of their rates.
+  //   dF_v/dlambda = -G^T,  dF_q/dmu_g = T(q) G^T,  dF_q/dmu_quat = -quat.
+  if (L.nc > 0) {
+    ws.q = Eigen::Map<const VectorX>(y, L.nq);
+    forward_kinematics(ws.sys.model, ws.data, ws.q);
+    constraint_jacobian(ws.sys, ws.data, ws.q, ws.G);
+    jac.block(L.iv(), L.ilambda(), L.nv, L.nc) = -ws.G.transpose();
+    for (int i = 0; i < L.nc; ++i) {
+      ws.w = ws.G.row(i).transpose();
+      tangent_apply(ws.sys.model, ws.q, ws.w, jac.col(L.imu() + i).head(L.nq));
+    }
+  }
+  for (int k = 0; k < L.nquat; ++k) {
+    const int o = L.quat_offsets[k];
+    jac.col(L.imu() + L.nc + k).segment<4>(o) = -Eigen::Map<const VectorX>(y, L.nq).segment<4>(o);
+  }
+  return jac.allFinite();
+}
+
+}  // namespace alexcore
