@@ -5,7 +5,9 @@ time) against MuJoCo at the step it needs for the same accuracy, in one run.
 Accuracy is the RMS error of the capsule twist against an alexcore run at
 tight tolerance (rtol 1e-10). MuJoCo is run at decreasing steps (soft
 constraints stiffened with the step, solref = 4 dt) until its error is
-within that of alexcore's default run, or its smallest step.
+within that of alexcore's default run, or its smallest step. Then the other
+way round: alexcore at the loosest tolerance that is still as accurate as
+MuJoCo's finest step, and the time ratio at that equal accuracy.
     python bench/bench_dae.py
 """
 import sys
@@ -31,9 +33,12 @@ def main():
     t = np.arange(0.0, DURATION + 1e-9, 0.02)
     ref = desc.simulate(t, q0=q0, params=mech, rtol=1e-10, atol_q=1e-12, atol_v=1e-10)
     tw_ref = np.array([twist(desc, q) for q in ref.q])
-    runs = [desc.simulate(t, q0=q0, params=mech) for _ in range(3)]
-    ours = min(runs, key=lambda r: r.stats["wall_s"])
-    err_ours = np.sqrt(np.mean((np.array([twist(desc, q) for q in ours.q]) - tw_ref) ** 2))
+    def run_ours(rtol):
+        runs = [desc.simulate(t, q0=q0, params=mech, rtol=rtol, atol_q=1e-2 * rtol, atol_v=rtol) for _ in range(3)]
+        best = min(runs, key=lambda r: r.stats["wall_s"])
+        return best, np.sqrt(np.mean((np.array([twist(desc, q) for q in best.q]) - tw_ref) ** 2))
+
+    ours, err_ours = run_ours(1e-6)
     wall = ours.stats["wall_s"]
     print(f"alexcore IDAS (rtol 1e-6): {wall:.3f} s wall, real-time factor {DURATION / wall:.0f}, "
           f"{ours.stats['steps']} steps, twist RMS error {err_ours:.2e} rad, drift {ours.stats['max_drift_m']:.1e} m")
@@ -59,6 +64,14 @@ def main():
               f"time ratio MuJoCo/alexcore {mj_wall / wall:.1f}")
         if err <= err_ours:
             break
+    for rtol in (1e-3, 1e-4, 1e-5, 1e-6):
+        matched, err_m = run_ours(rtol)
+        if err_m <= err:
+            break
+    w = matched.stats["wall_s"]
+    print(f"alexcore at MuJoCo's accuracy (rtol {rtol:.0e}): {w:.3f} s wall, real-time factor {DURATION / w:.0f}, "
+          f"twist RMS error {err_m:.2e} rad, drift {matched.stats['max_drift_m']:.1e} m, "
+          f"time ratio MuJoCo (dt {dt:.2e}) / alexcore {mj_wall / w:.0f}")
     print(f"target >= 1000x real time: {'met' if DURATION / wall >= 1000 else 'NOT met'} ({DURATION / wall:.0f}x)")
 
 

@@ -1,0 +1,87 @@
+// The DAE's iteration matrix against central differences of its residual, on
+// a small closed loop with a quaternion joint, a point spring and a joint spring.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "alexcore/algorithms.hpp"
+#include "alexcore/dae.hpp"
+
+using namespace alexcore;
+
+namespace {
+
+Inertia box(double mass) {
+  Inertia I;
+  I.mass = mass;
+  I.com = Vector3(0.05, -0.02, 0.1);
+  I.I_com = Vector3(0.3, 0.4, 0.5).asDiagonal();
+  return I;
+}
+
+// A free base carrying a spherical pendulum and a revolute link whose tips
+// are tied together: two loops' worth of rows (coincident + distance).
+System loop_system() {
+  ModelBuilder b;
+  b.add_body("base", "world", JointType::FreeFlyer, SE3(), box(3.0));
+  b.add_body("ball", "base", JointType::Spherical, SE3(Matrix3::Identity(), Vector3(0, 0, -0.5)), box(1.0));
+  b.add_body("arm", "base", JointType::Revolute, SE3(Matrix3::Identity(), Vector3(0.4, 0, -0.5)), box(0.8),
+             Vector3(0, 1, 0));
+  System sys;
+  sys.model = b.build();
+  Constraint tie{"tie", {}, nullptr};
+  tie.parts.push_back({PrimitiveType::Coincident, 1, 2, Vector3(0.4, 0, -0.6), Vector3(0, 0, -0.6), 0.0});
+  tie.parts.push_back({PrimitiveType::Distance, 0, 1, Vector3(0.2, 0.1, 0), Vector3(0, 0, -0.3), 0.9});
+  sys.constraints.push_back(tie);
+  auto spring = std::make_shared<PointSpringDamper>();
+  spring->body_a = -1;
+  spring->body_b = 0;
+  spring->b = Vector3(0.1, 0.2, 0.3);
+  spring->stiffness.value = 500.0;
+  spring->damping.value = 20.0;
+  spring->rest_length.value = 0.3;
+  sys.forces.push_back(spring);
+  auto hinge = std::make_shared<JointSpringDamper>();
+  hinge->body = 2;
+  hinge->stiffness.value = 40.0;
+  hinge->damping.value = 3.0;
+  sys.forces.push_back(hinge);
+  return sys;
+}
+
+}  // namespace
+
+TEST(DaeJacobian, MatchesCentralDifferencesOfTheResidual) {
+  const System sys = loop_system();
+  const VectorX p;
+  InputTable inputs;
+  inputs.t = VectorX::Zero(1);
+  inputs.u = MatrixX::Zero(1, 0);
+  inputs.check();
+  DaeWorkspace ws(sys, p, inputs);
+  const int N = ws.layout.size();
+  ASSERT_EQ(ws.layout.nquat, 2);
+  std::mt19937 gen(7);
+  std::normal_distribution<double> n01;
+  VectorX y(N), yp(N), ewt = VectorX::Constant(N, 1e6);
+  for (int i = 0; i < N; ++i) y[i] = 0.3 * n01(gen), yp[i] = 0.3 * n01(gen);
+  y.head(sys.model.nq) = integrate(sys.model, neutral(sys.model), 0.3 * VectorX::Random(sys.model.nv));
+  const double t = 0.1, cj = 37.0, h = 0.01;
+  VectorX r(N), rp(N), rm(N);
+  ASSERT_TRUE(dae_residual(ws, t, y.data(), yp.data(), r.data()));
+  MatrixX J(N, N);
+  ASSERT_TRUE(dae_jacobian(ws, t, cj, h, y.data(), yp.data(), r.data(), ewt.data(), J.data()));
+  MatrixX Jfd(N, N);
+  const double e = 1e-6;
+  for (int j = 0; j < N; ++j) {
+    VectorX ya = y, yb = y, ypa = yp, ypb = yp;
+    ya[j] += e, yb[j] -= e, ypa[j] += cj * e, ypb[j] -= cj * e;
+    ASSERT_TRUE(dae_residual(ws, t, ya.data(), ypa.data(), rp.data()));
+    ASSERT_TRUE(dae_residual(ws, t, yb.data(), ypb.data(), rm.data()));
+    Jfd.col(j) = (rp - rm) / (2 * e);
+  }
+  EXPECT_LT((J - Jfd).cwiseAbs().maxCoeff(), 1e-5 * (1.0 + Jfd.cwiseAbs().maxCoeff()));
+  // The multiplier columns are exact, not differenced.
+  const int ia = ws.layout.ilambda();
+  EXPECT_LT((J.rightCols(N - ia) - Jfd.rightCols(N - ia)).cwiseAbs().maxCoeff(), 1e-8 * (1.0 + Jfd.cwiseAbs().maxCoeff()));
+}
