@@ -1,0 +1,51 @@
+"""120 s coupled flight of the built-in ALEX model (maneuver card A, flown as
+alexcore.simulate_record flies it: from trim, max step 0.02 s) with every
+sensor channel evaluated at 50 Hz (the noise-free C++ sensor model on all
+6001 samples, video channels included). The trim is set-up and not timed.
+
+Prints the wall time of the DAE simulation, of the sensor model and their sum
+(the best of 3 runs), the real-time factor, and the DAE statistics.
+
+    PYTHONPATH=python:tests python3 bench/bench_flight.py
+"""
+import os
+import time
+
+import alexcore as ac
+from alexcore.flight import Flight
+from alexcore.flightsim import CONFIG, _flight_plan
+from alexcore.sensors import record_meta_template
+
+RUNS = 3
+
+
+def fly(flight, t, dl, dr, trim, meta):
+    t0 = time.perf_counter()
+    traj = flight.simulate(t, dl, dr, x0=trim, max_step=CONFIG["max_step_s"])
+    t1 = time.perf_counter()
+    ac.measure_trajectory(flight.description, traj.q, traj.v, traj.vdot, meta)
+    t2 = time.perf_counter()
+    return {"dae": t1 - t0, "measure": t2 - t1, "total": t2 - t0, "stats": traj.stats}
+
+
+def main():
+    t, dl, dr, meta, heading, _, _ = _flight_plan("A", None, None, record_meta_template())
+    flight = Flight.build()
+    trim = flight.trim(float(dl[0]), float(dr[0]), heading=heading, position=tuple(CONFIG["start_position_ned_m"]))
+    best = min((fly(flight, t, dl, dr, trim, meta) for _ in range(RUNS)), key=lambda r: r["total"])
+    duration = float(t[-1] - t[0])
+    rtf = duration / best["total"]
+    s = best["stats"]
+    print(f"card A, {duration:.0f} s, {t.size} samples at 50 Hz; best of {RUNS} runs; "
+          f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores (shared machine: timings are noisy)")
+    print(f"  DAE simulation (IDAS)   {best['dae']:7.3f} s wall  ({duration / best['dae']:.0f}x real time)")
+    print(f"  sensor model (measure)  {best['measure']:7.3f} s wall")
+    print(f"  total                   {best['total']:7.3f} s wall, real-time factor {rtf:.0f}")
+    print(f"  DAE stats: {s['steps']} steps, {s['residual_evals']} residual evaluations, "
+          f"{s['jacobian_evals']} Jacobian evaluations, {s['error_test_fails']} error-test and "
+          f"{s['nonlinear_fails']} nonlinear failures")
+    print(f"target >= 500x real time: {'met' if rtf >= 500 else 'NOT met'} ({rtf:.0f}x)")
+
+
+if __name__ == "__main__":
+    main()
