@@ -66,9 +66,10 @@ class WeightedResiduals:
 
 
 def main():
+    load = os.getloadavg()[0]   # before our own runs add to it
     rec, _ = ac.simulate_record("A", seed=1, name="train", progress=None)
-    truth = Flight.build().parameters
-    names = Flight.build().lateral_parameters
+    nominal = Flight.build()
+    truth, names = nominal.parameters, nominal.lateral_parameters
     start = {n: truth[n] * (1.0 + OFFSET) for n in names}
     channels = list(CONFIG["channels"])
     fit = lambda noise: fit_records([rec], params=names, start=start, noise=noise, progress=False)  # noqa: E731
@@ -88,7 +89,7 @@ def main():
 
     print(f"card A, 120 s, {len(rec.t)} samples, {len(names)} parameters from truth + {100 * OFFSET:.0f} %, "
           f"channels {' '.join(channels)}")
-    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores (shared machine: timings are noisy)")
+    print(f"load average {load:.2f} before the runs, {os.cpu_count()} cores (shared machine: timings are noisy)")
     rows = [("alexcore, R estimated, both cores", both), ("alexcore, R estimated, one core", est),
             ("alexcore, R = record noise, one core", fixed)]
     for label, (wall, cpu, f) in rows:
