@@ -99,8 +99,8 @@ def main():
               f"{'converged' if r.converged else 'NOT converged'}")
     print(f"  {'scipy least_squares trf, one core':38s} {base[0]:7.1f} s wall ({base[1]:6.1f} s CPU), "
           f"{lsq.nfev} steps, {lsq.njev} Jacobians, {n_base} simulations, "
-          f"{'stopped at max_nfev' if lsq.status == 0 else 'converged: ' + lsq.message}")
-    print(f"  (alexcore's simulations estimated as its CPU time / the baseline's {cpu_per_sim:.3f} s CPU per simulation)")
+          f"{'stopped at max_nfev' if lsq.status == 0 else 'stopped: ' + lsq.message}")
+    print(f"  (alexcore's simulations: its CPU time / the baseline's {cpu_per_sim:.3f} s CPU per simulation)")
 
     estimates = {"alexcore R est": est[2], "alexcore R rec": fixed[2]}
     theta = {k: np.array([f.fitted_values[n] for n in names]) for k, f in estimates.items()}
