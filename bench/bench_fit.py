@@ -15,10 +15,11 @@ write over the same C++ simulator.
              (docs/estimation.md, Benchmark).
 
 Both use the relative difference step of data/fitting.toml (fd_step 1e-3):
-scipy's default (1.5e-8) would drown in the integrator's noise (rtol 1e-6).
+scipy's default (1.5e-8) is far inside the integrator's noise (rtol 1e-6; a
+1e-6 step already drowns in it, fitting.toml).
 One core means the process pinned to CPU 0, where alexcore's two difference
-threads then share it. alexcore's time includes the Cramér-Rao Jacobian at
-the estimate, which the baseline does not compute. Takes a few minutes.
+threads then share it. alexcore's time includes its Cramér-Rao bounds, which
+the baseline does not compute. Takes a few minutes.
 
     PYTHONPATH=python:tests python3 bench/bench_fit.py
 """
