@@ -7,10 +7,15 @@ tight tolerance (rtol 1e-10). MuJoCo is run at decreasing steps (soft
 constraints stiffened with the step, solref = 4 dt) until its error is
 within that of alexcore's default run, or its smallest step. Then the other
 way round: alexcore at the loosest tolerance that is still as accurate as
-MuJoCo's finest step, and the time ratio at that equal accuracy.
-    python bench/bench_dae.py
+MuJoCo's finest step, and the time ratio at that equal accuracy. Last, the
+same default run from C++ (build/bench/bench_dae on the system and start
+state written here, no Python around the integrator), when it is built:
+    cmake -S . -B build/bench -G Ninja -DALEXCORE_PYTHON=OFF -DALEXCORE_BENCH=ON && ninja -C build/bench bench_dae
+    PYTHONPATH=python python3 bench/bench_dae.py
 """
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -22,6 +27,7 @@ from alexcore.mjcf import q_from_qpos, qpos_from_q, system_to_mjcf  # noqa: E402
 from test_dae import displaced, twist  # noqa: E402
 
 DURATION = 120.0
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def main():
@@ -72,6 +78,16 @@ def main():
     print(f"alexcore at MuJoCo's accuracy (rtol {rtol:.0e}): {w:.3f} s wall, real-time factor {DURATION / w:.0f}, "
           f"twist RMS error {err_m:.2e} rad, drift {matched.stats['max_drift_m']:.1e} m, "
           f"time ratio MuJoCo (dt {dt:.2e}) / alexcore {mj_wall / w:.0f}")
+    exe = ROOT / "build/bench/bench_dae"
+    if exe.exists():
+        with tempfile.TemporaryDirectory() as d:
+            (Path(d) / "mechanism.system").write_text(ac.serialize_system(desc.system))
+            (Path(d) / "start.state").write_text("\n".join(" ".join(repr(float(x)) for x in y) for y in (
+                q0, np.zeros(desc.model.nv), desc.parameter_vector(mech))) + "\n")
+            print(subprocess.run([str(exe), f"{d}/mechanism.system", f"{d}/start.state", str(DURATION)],
+                                 check=True, capture_output=True, text=True).stdout.strip())
+    else:
+        print(f"(C++ executable {exe} not built: see the docstring)")
     print(f"target >= 1000x real time: {'met' if DURATION / wall >= 1000 else 'NOT met'} ({DURATION / wall:.0f}x)")
 
 

@@ -197,3 +197,35 @@ def test_python_force_law_hook_reproduces_the_capsule_drag():
     f.system.add_user_force("python_capsule_drag", capsule_drag)
     r = f.simulate(t, dl, 0.0, x0=ref.trim())
     assert np.abs(r.q - r_ref.q).max() < 1e-5
+
+
+@pytest.mark.parametrize("effects", [[], ["actuator_lag", "control_line_friction", "apparent_mass", "steady_wind"]])
+def test_a_system_survives_text_and_pickle_bit_for_bit(effects):
+    import pickle
+    flight = Flight.build(effects=[{"name": e, "params": {}} for e in effects])
+    text = ac.serialize_system(flight.system)
+    t = np.arange(0.0, 4.0, 0.02)
+    dl, dr = np.zeros_like(t), np.where(t > 1.0, 0.1, 0.0)
+    x0 = flight.trim()
+    ref = flight.simulate(t, dl, dr, x0=x0)
+    for copy_ in (ac.deserialize_system(text), pickle.loads(pickle.dumps(flight.system))):
+        assert ac.serialize_system(copy_) == text
+        flight.system = copy_
+        np.testing.assert_array_equal(flight.simulate(t, dl, dr, x0=x0).q, ref.q)
+
+
+def test_malformed_system_text_names_the_line_and_element():
+    text = ac.serialize_system(Flight.build().system)
+    lines = text.splitlines()
+    k = next(i for i, s in enumerate(lines) if s.startswith("force control_line"))
+    bad = lines[:k + 1] + ["  points 0 0 0 0 99 0 0 0"] + lines[k + 2:]
+    with pytest.raises(ac.ModelError, match=rf"line {k + 2} \(force element '.*'\).*not an integer in \[-1"):
+        ac.deserialize_system("\n".join(bad) + "\n")
+    with pytest.raises(ac.ModelError, match="line 1"):
+        ac.deserialize_system("alexcore-system 2\n" + text.split("\n", 1)[1])
+    with pytest.raises(ac.ModelError, match="unexpected end of text"):
+        ac.deserialize_system(text[: text.index("forces")])
+    system = ac.alex_system().system
+    system.add_user_force("my_push", lambda *a: None)
+    with pytest.raises(ac.ModelError, match="'my_push'.*Python callable"):
+        ac.serialize_system(system)

@@ -131,6 +131,17 @@ def test_imu_bias_adds_to_gyro_and_accelerometer(desc, meta, rng):
     assert np.array_equal(biased[:, 6:], clean[:, 6:], equal_nan=True)
 
 
+def test_quaternions_off_by_the_integrators_tolerance_are_measured_as_unit_ones(desc, meta, rng):
+    Q, V, A = random_states(desc.model, rng, 3)
+    clean = ac.measure_trajectory(desc, Q, V, A, meta)
+    off = Q.copy()
+    off[:, 3:7] *= 1.0 + 2e-6   # a fit's trial step left the capsule quaternion this far off
+    assert np.allclose(ac.measure_trajectory(desc, off, V, A, meta), clean, atol=1e-9, equal_nan=True)
+    off[1, 3:7] *= 1.01
+    with pytest.raises(ac.ModelError, match="sample 1.*quaternion.*norm"):
+        ac.measure_trajectory(desc, off, V, A, meta)
+
+
 # --- camera and relative motion ------------------------------------------------------------------
 
 def test_design_pixels_near_the_trim_pixels_of_the_sheet(desc, meta):

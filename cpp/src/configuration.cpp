@@ -145,14 +145,14 @@ MatrixX tangent_map(const Model& model, const VectorX& q) {
   return T;
 }
 
-void check_configuration(const Model& model, const VectorX& q) {
+void check_configuration(const Model& model, const VectorX& q, double quaternion_tolerance) {
   if (q.size() != model.nq) throw ModelError(size_message(model, "q", q.size(), true));
   for (const Joint& j : model.joints) {
     for (int i = 0; i < j.nq; ++i)
       if (!std::isfinite(q[j.idx_q + i]))
         throw ModelError("q of joint '" + j.name + "' is not finite");
     const int k = quat_offset(j);
-    if (k >= 0 && std::abs(q.segment<4>(k).norm() - 1.0) > 1e-6) {
+    if (k >= 0 && std::abs(q.segment<4>(k).norm() - 1.0) > quaternion_tolerance) {
       std::ostringstream m;
       m.precision(10);
       m << "joint '" << j.name << "': quaternion [x y z w] in q[" << k << ":" << k + 4

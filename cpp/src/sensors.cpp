@@ -88,11 +88,15 @@ MatrixX measure_trajectory(const Model& model, const SensorConfig& cfg, const Ma
     ai = vdot.row(k).transpose();
     if (!qi.allFinite() || !vi.allFinite() || !ai.allFinite())
       throw ModelError("measure_trajectory: sample " + std::to_string(k) + " of q, v or vdot is not finite");
+    // An integrated trajectory keeps unit quaternions only to the integrator's
+    // tolerance (1.3e-6 seen on a fit's trial step): measure on the unit ones,
+    // reject only what no integrator gives.
     try {
-      check_configuration(model, qi);
+      check_configuration(model, qi, 1e-3);
     } catch (const ModelError& e) {
       throw ModelError("measure_trajectory: sample " + std::to_string(k) + ": " + e.what());
     }
+    qi = normalize(model, qi);
     measure(model, data, cfg, qi, vi, ai, yi);
     Y.row(k) = yi.transpose();
   }

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <sstream>
@@ -181,10 +182,13 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
   // Newton converged 30x tighter than IDA's default (0.33): the error test no
   // longer sees Newton's leftovers, so it fails less and steps are longer.
   // Measured on the 120 s ALEX mechanism at rtol 1e-6: steps 6421 -> 3176,
-  // residuals 16375 -> 9787, drift 1.4e-8 -> 1.5e-9 m. Below rtol 1e-8 the
-  // tight test meets the round-off floor of the iteration matrix (IDA fails
-  // at t0), so there IDA's default stays.
-  const double newton = opt.newton_coefficient > 0 ? opt.newton_coefficient : (opt.rtol >= 1e-8 ? 0.01 : 0.33);
+  // residuals 16375 -> 9787, drift 1.4e-8 -> 1.5e-9 m. Newton's target is
+  // rtol x coefficient, which must stay above the round-off floor of the
+  // ill-conditioned iteration matrix (~1e-9: at rtol 1e-9 and 0.01 IDA fails
+  // at t0, at 1e-8 single outputs glitch), so the coefficient grows back to
+  // 0.33 for tight tolerances.
+  const double newton = opt.newton_coefficient > 0 ? opt.newton_coefficient
+                                                   : std::clamp(1e-9 / opt.rtol, 0.01, 0.33);
   check_flag(IDASetNonlinConvCoef(ida.mem, newton), "IDASetNonlinConvCoef");
 
   Trajectory tr;

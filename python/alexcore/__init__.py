@@ -36,6 +36,7 @@ from .studies import run_study
 
 # Model files in the C++ text format (serialize_model): Model.save / Model.load.
 from ._core import deserialize_model, read_model_file, serialize_model
+from ._core import deserialize_system, read_system_file, serialize_system
 from .model import load_model_text, save_model_text
 
 # Sensor model and Dryden turbulence (docs/sensors.md).

@@ -18,7 +18,7 @@ VectorX normalize(const Model& model, const VectorX& q);
 // q_dot = tangent_map(q) * v (nq x nv): quaternion kinematics for integrators.
 MatrixX tangent_map(const Model& model, const VectorX& q);
 void tangent_apply(const Model& model, const VectorX& q, const VectorX& w, Eigen::Ref<VectorX> qdot);
-void check_configuration(const Model& model, const VectorX& q);
+void check_configuration(const Model& model, const VectorX& q, double quaternion_tolerance = 1e-6);
 void check_velocity(const Model& model, const VectorX& v, const char* what = "v");
 // The Data was made for this model (Data(model)).
 void check_data(const Model& model, const Data& data);

@@ -27,7 +27,7 @@ struct SimulationOptions {
   double max_step = 0.0;  // 0: the input table's smallest spacing (so no input change is stepped over)
   long max_steps = 2'000'000;  // over the whole run
   double max_wall_s = 0.0;     // 0: no limit; else the run ends with SimulationError
-  double newton_coefficient = 0.0;  // IDA's Newton convergence coefficient; 0: 0.01, or 0.33 below rtol 1e-8
+  double newton_coefficient = 0.0;  // IDA's Newton convergence coefficient; 0: 1e-9 / rtol within [0.01, 0.33]
 };
 
 struct SimulationStats {

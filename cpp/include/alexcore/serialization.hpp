@@ -6,6 +6,7 @@
 #include <string>
 
 #include "alexcore/model.hpp"
+#include "alexcore/system.hpp"
 
 namespace alexcore {
 
@@ -15,5 +16,12 @@ std::string serialize_model(const Model& model);
 Model deserialize_model(const std::string& text);
 // deserialize_model of a file's contents; ModelError names the file.
 Model read_model_file(const std::string& path);
+
+// A System likewise: the model's text, then parameters, inputs, constraints,
+// force elements and actuator (docs/multibody.md). User-defined constraints
+// and forces (Python callables) cannot be written: ModelError names them.
+std::string serialize_system(const System& system);
+System deserialize_system(const std::string& text);
+System read_system_file(const std::string& path);
 
 }  // namespace alexcore

@@ -1,0 +1,44 @@
+// 120 s of a constrained system at 50 Hz output in C++ (no Python in the
+// loop): best wall time of 5 runs and the real-time factor. bench/bench_dae.py
+// writes the ALEX mechanism's system file and start state and runs this.
+//   bench_dae SYSTEM_FILE STATE_FILE [DURATION_S]
+// STATE_FILE: three lines q0, v0, parameter values.
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+
+#include "alexcore/dae.hpp"
+#include "alexcore/serialization.hpp"
+#include "state_file.hpp"
+
+int main(int argc, char** argv) {
+  if (argc < 3) {
+    std::fprintf(stderr, "usage: %s SYSTEM_FILE STATE_FILE [DURATION_S]\n", argv[0]);
+    return 2;
+  }
+  try {
+    const alexcore::System sys = alexcore::read_system_file(argv[1]);
+    const double duration = argc > 3 ? std::atof(argv[3]) : 120.0;
+    const auto x = read_bench_vectors(argv[2], {{"q0", sys.model.nq}, {"v0", sys.model.nv},
+                                                {"parameters", static_cast<int>(sys.parameters.values.size())}});
+    alexcore::InputTable inputs;
+    inputs.names = sys.input_names;
+    inputs.t = Eigen::VectorXd::Zero(1);
+    inputs.u = Eigen::MatrixXd::Zero(1, static_cast<int>(sys.input_names.size()));
+    const int n = static_cast<int>(duration / 0.02 + 0.5) + 1;
+    const Eigen::VectorXd t_out = Eigen::VectorXd::LinSpaced(n, 0.0, 0.02 * (n - 1));
+    alexcore::State x0{x[0], x[1], {}};
+    alexcore::SimulationStats best;
+    best.wall_s = 1e300;
+    for (int k = 0; k < 5; ++k) {
+      const alexcore::Trajectory tr = alexcore::simulate(sys, x[2], inputs, x0, t_out);
+      if (tr.stats.wall_s < best.wall_s) best = tr.stats;
+    }
+    std::printf("alexcore C++ IDAS: %.3f s wall for %.0f s, real-time factor %.0f, %ld steps, %ld residuals, drift %.1e m\n",
+                best.wall_s, t_out[n - 1], t_out[n - 1] / best.wall_s, best.steps, best.residual_evals, best.max_drift_m);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_dae: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
