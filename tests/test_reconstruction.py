@@ -199,7 +199,7 @@ def test_malformed_input_clear_errors(dev, tmp_path):
         ac.reconstruct((frame, meta), noise_std={"y_e": 0.0})
     (tmp_path / "broken.csv").write_text("t,p\n0,1\n")
     (tmp_path / "broken.json").write_text("{not json")
-    with pytest.raises(ac.ModelError, match="broken.json: not valid JSON"):
+    with pytest.raises(ac.ModelError, match="broken.json: line 1, column 2: malformed JSON"):
         ac.reconstruct(tmp_path / "broken.csv")
     assert cli.main(["reconstruct", str(tmp_path / "broken.csv"), "--out", str(tmp_path)]) == 2
     # The inputs are left as they were.

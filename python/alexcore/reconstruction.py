@@ -22,6 +22,7 @@ import pandas as pd
 
 from . import _core
 from ._core import ModelError
+from .records import RecordError, read_record
 
 DEFAULTS_FILE = Path(__file__).with_name("data") / "reconstruction.toml"
 
@@ -58,25 +59,6 @@ def resolve_record(name: str | os.PathLike, data_dir: str | os.PathLike | None =
         if c.suffix == ".csv" and c.is_file():
             return c
     raise ModelError(f"flight record '{name}' not found (looked for {', '.join(str(c) for c in candidates)})")
-
-
-def _read_record(csv_path: Path) -> tuple[pd.DataFrame, dict]:
-    """Minimal reader of FORMAT 1 (CSV + JSON beside it); to be replaced by
-    the package's records reader once it exists."""
-    json_path = csv_path.with_suffix(".json")
-    try:
-        meta = json.loads(json_path.read_text())
-    except FileNotFoundError:
-        raise ModelError(f"{json_path}: the record's JSON is missing") from None
-    except json.JSONDecodeError as e:
-        raise ModelError(f"{json_path}: not valid JSON ({e})") from None
-    try:
-        # Only the FORMAT's missing values count as missing; a column holding any
-        # other text stays text, and _numeric reports it by name and row.
-        frame = pd.read_csv(csv_path, keep_default_na=False, na_values=["", "nan", "NaN"])
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
-        raise ModelError(f"{csv_path}: not a readable CSV ({e})") from None
-    return frame, meta
 
 
 def _numeric(frame: pd.DataFrame, columns, source: str) -> pd.DataFrame:
@@ -207,7 +189,11 @@ def reconstruct(record, options=None, *, noise_std: dict | None = None, rate_hz:
     a ReconstructionOptions. The input is never modified."""
     if isinstance(record, (str, os.PathLike)):
         path = resolve_record(record, data_dir)
-        frame, meta = _read_record(path)
+        try:
+            rec = read_record(path)
+        except RecordError as e:
+            raise ModelError(str(e)) from None
+        frame, meta = rec.data, rec.meta
         name, source = path.stem, str(path)
     elif isinstance(record, tuple) and len(record) == 2:
         frame, meta = pd.DataFrame(record[0]), dict(record[1])
