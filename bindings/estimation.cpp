@@ -10,9 +10,11 @@
 #include <nanobind/stl/vector.h>
 
 #include "alexcore/estimation/filter_error.hpp"
+#include "alexcore/estimation/linear_filter.hpp"
 #include "alexcore/estimation/output_error.hpp"
 #include "alexcore/estimation/stacked_simulator.hpp"
 #include "alexcore/estimation/state_space.hpp"
+#include "alexcore/estimation/statistics.hpp"
 #include "bindings.hpp"
 
 namespace nb = nanobind;
@@ -216,4 +218,22 @@ void bind_estimation(nb::module_& m) {
     return estimate_filter_error(system, record, Y, p, x0, free_parameters, options, cb);
   }, "system"_a, "t"_a, "U"_a, "Y_measured"_a, "p"_a, "x0"_a, "free_parameters"_a, "options"_a,
         "progress"_a = nb::none(), "Filter-error (extended Kalman filter) maximum-likelihood fit.");
+  m.def("linear_filter_innovations", [](const MatrixX& Phi, const MatrixX& Q, const MatrixX& C, const VectorX& R,
+                                        const MatrixX& Y, const VectorX& x0, const MatrixX& P0) {
+    LinearFilterPass pass;
+    {
+      nb::gil_scoped_release release;
+      pass = linear_filter_innovations(Phi, Q, C, R, Y, x0, P0);
+    }
+    nb::dict d;
+    d["innovations"] = pass.innovations;
+    d["innovation_variance"] = pass.innovation_variance;
+    d["neg_log_likelihood"] = pass.neg_log_likelihood;
+    d["n_valid"] = pass.n_valid;
+    return d;
+  }, "Phi"_a, "Q"_a, "C"_a, "R"_a, "Y"_a, "x0"_a, "P0"_a,
+        "Linear time-invariant Kalman filter over Y (NaN = missing): dict innovations, innovation_variance "
+        "(diagonal of S), neg_log_likelihood, n_valid.");
+  m.def("channel_statistics", &channel_statistics, "residual"_a, "measured"_a, "model"_a, "max_lag"_a = 20,
+        "RMS, Theil, autocorrelation and Ljung-Box whiteness of one channel's residuals (NaN = missing).");
 }

@@ -1,0 +1,74 @@
+#include "alexcore/estimation/linear_filter.hpp"
+
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <Eigen/Cholesky>
+
+#include "alexcore/model.hpp"
+
+namespace alexcore {
+
+LinearFilterPass linear_filter_innovations(const MatrixX& Phi, const MatrixX& Q, const MatrixX& C, const VectorX& R,
+                                           const MatrixX& Y, const VectorX& x0, const MatrixX& P0) {
+  const Eigen::Index nx = Phi.rows(), ny = C.rows(), N = Y.rows();
+  auto square = [nx](const MatrixX& M, const char* name) {
+    if (M.rows() != nx || M.cols() != nx)
+      throw ModelError(std::string("linear filter: ") + name + " must be " + std::to_string(nx) + " x " +
+                       std::to_string(nx));
+  };
+  if (Phi.cols() != nx) throw ModelError("linear filter: Phi must be square");
+  square(Q, "Q");
+  square(P0, "P0");
+  if (C.cols() != nx) throw ModelError("linear filter: C must have " + std::to_string(nx) + " columns");
+  if (R.size() != ny || !(R.array() > 0.0).all())
+    throw ModelError("linear filter: R must hold one positive variance per output (" + std::to_string(ny) + ")");
+  if (Y.cols() != ny) throw ModelError("linear filter: Y must have " + std::to_string(ny) + " columns");
+  if (x0.size() != nx) throw ModelError("linear filter: x0 must have " + std::to_string(nx) + " entries");
+
+  LinearFilterPass pass;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  pass.innovations = MatrixX::Constant(N, ny, nan);
+  pass.innovation_variance = MatrixX::Constant(N, ny, nan);
+  VectorX x = x0;
+  MatrixX P = P0, PhiP(nx, nx), PCt, S, K;
+  Eigen::LLT<MatrixX> llt;
+  std::vector<Eigen::Index> valid;
+  for (Eigen::Index k = 0; k < N; ++k) {
+    if (k > 0) {
+      x = Phi * x;
+      PhiP.noalias() = Phi * P;
+      P.noalias() = PhiP * Phi.transpose();
+      P += Q;
+    }
+    valid.clear();
+    for (Eigen::Index j = 0; j < ny; ++j)
+      if (std::isfinite(Y(k, j))) valid.push_back(j);
+    if (valid.empty()) continue;
+    const MatrixX Cv = C(valid, Eigen::all);
+    const VectorX nu = Y.row(k)(valid).transpose() - Cv * x;
+    PCt.noalias() = P * Cv.transpose();
+    S.noalias() = Cv * PCt;
+    S.diagonal() += R(valid);
+    llt.compute(S);
+    if (llt.info() != Eigen::Success)
+      throw ModelError("linear filter: innovation covariance not positive definite at sample " + std::to_string(k));
+    K = llt.solve(PCt.transpose()).transpose();  // P C^T S^-1
+    x += K * nu;
+    // P - K S K^T, kept symmetric (the Joseph form costs twice as much and changed the likelihood
+    // of the dev records by less than 1e-13 relative)
+    P.noalias() -= K * PCt.transpose();
+    P = 0.5 * (P + P.transpose()).eval();
+    pass.neg_log_likelihood += 0.5 * llt.matrixL().solve(nu).squaredNorm() + llt.matrixLLT().diagonal().array().log().sum();
+    pass.n_valid += static_cast<int>(valid.size());
+    for (size_t a = 0; a < valid.size(); ++a) {
+      pass.innovations(k, valid[a]) = nu[a];
+      pass.innovation_variance(k, valid[a]) = S(a, a);
+    }
+  }
+  return pass;
+}
+
+}  // namespace alexcore
