@@ -173,10 +173,14 @@ class Flight:
         if turb is None:
             return None
         w20 = float(_effect_params(turb).get("w20_ms", 7.7))
-        altitude = self.parameters["h0_agl"] - float(trim.q[2])
         dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.02
-        series = _core.turbulence_series(w20, altitude, trim.airspeed, dt, float(t[-1] - t[0]) + dt, int(seed))
+        series = _core.turbulence_series(w20, self.altitude(trim), trim.airspeed, dt, float(t[-1] - t[0]) + dt,
+                                         int(seed))
         return series[: len(t)]
+
+    def altitude(self, trim: TrimState) -> float:
+        """Height above ground [m] at a trim state (what the Dryden scales are taken at)."""
+        return self.parameters["h0_agl"] - float(trim.q[2])
 
     # Trim ---------------------------------------------------------------
     def trim(self, delta_l: float = 0.0, delta_r: float = 0.0, heading: float = 0.0,
