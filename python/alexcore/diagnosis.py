@@ -21,6 +21,7 @@ import numpy as np
 from .fitting import fit_records, simulate_records, _records
 from .flight import Flight, MEASUREMENT_EFFECTS
 from .model import DATA_DIR
+from .turbulence_filter import judge_turbulence
 
 try:
     import tomllib
@@ -126,6 +127,34 @@ def _bootstrap_lower(runs, z_base, z_cand, rng, n, q):
     return float(np.quantile(stats, q))
 
 
+def _turbulence_candidate(fitted, train_runs, base_runs, z_base, channels, rng, say):
+    """Turbulence by the filter-error method (turbulence_filter.py): the hold-out innovations take the
+    place of a refit's residuals in the cost and the bootstrap; significant only if they also have
+    the size the filter predicts (process noise absorbs much of any model error, not consistently)."""
+    t0 = time.perf_counter()
+    sig, tcfg = CONFIG["significance"], CONFIG["candidates"]["turbulence"]
+    try:
+        runs, info = judge_turbulence(fitted, train_runs, base_runs, channels, tcfg)
+    except (RuntimeError, ValueError) as e:
+        say(f"turbulence: filter error failed ({e}); not significant")
+        return {"effect": "turbulence", "holdout_cost": None, "shrink": 0.0, "significant": False, "params": {},
+                "error": str(e)}, base_runs
+    z = _z2(runs, channels)
+    J = _cost(z)
+    shrink = 1.0 - J / _cost(z_base)
+    lower = _bootstrap_lower(base_runs, z_base, z, rng, sig["bootstrap"], sig["quantile"])
+    consistent = info["normalised_innovation_squared"] <= tcfg["max_nis"]
+    significant = bool(shrink >= sig["min_shrink"] and lower > 0.0 and consistent)
+    say(f"turbulence: hold-out cost {J:.4f}, shrink {shrink:+.3f}, normalised innovation squared "
+        f"{info['normalised_innovation_squared']:.2f}, {'significant' if significant else 'not significant'} "
+        f"({time.perf_counter() - t0:.1f} s)")
+    return {"effect": "turbulence", "holdout_cost": J, "shrink": shrink, "significant": significant,
+            "bootstrap_lower": lower, "consistent": bool(consistent),
+            "method": "filter error: Dryden gusts through the flight dynamics linearised about trim, intensities "
+                      "by maximum likelihood on the training residuals, hold-out one-step innovations",
+            **info}, runs
+
+
 def diagnose(train, holdout, effects=None, progress=True) -> dict:
     """Diagnose the gap between the model and the records (paths, stems or Records)."""
     say = _say if progress else (lambda m: None)
@@ -145,9 +174,9 @@ def diagnose(train, holdout, effects=None, progress=True) -> dict:
     z_base = _z2(base_runs, channels)
     J_base = _cost(z_base)
     say(f"baseline hold-out cost {J_base:.4f} (1 = noise only)")
+    train_runs = simulate_records(Flight.build(), train, base.fitted_values, channels)
     report = {
-        "baseline": {"holdout_cost": J_base, "train_cost": _cost(_z2(simulate_records(
-            Flight.build(), train, base.fitted_values, channels), channels)),
+        "baseline": {"holdout_cost": J_base, "train_cost": _cost(_z2(train_runs, channels)),
             "channel_rms": {c: float(np.sqrt(np.nanmean(np.concatenate([(M - Y)[:, j] ** 2 for _, M, Y in base_runs]))))
                             for j, c in enumerate(channels)},
             "parameters": {n: {"value": e.value, "std": e.std} for n, e in base.result.parameters.items()}},
@@ -197,20 +226,11 @@ def diagnose(train, holdout, effects=None, progress=True) -> dict:
                                for j, c in enumerate(channels)}})
         say(f"{name}: hold-out cost {J:.4f}, shrink {shrink:+.3f}, "
             f"{'significant' if significant else 'not significant'} ({time.perf_counter() - t0:.1f} s)")
-    best = max((c for c in report["candidates"] if c["significant"]), key=lambda c: c["shrink"], default=None)
     if "turbulence" in effects:
-        # By elimination until the filter-error method runs on ALEX (data/diagnosis.toml).
-        tcfg = CONFIG["candidates"]["turbulence"]
-        broadband = max(b["share"] for b in report["where"]["bands"]) <= tcfg["max_band_share"]
-        explained = best is not None
-        excess = J_base > tcfg["excess"]
-        sig_t = bool(excess and broadband and not explained)
-        report["candidates"].append({"effect": "turbulence", "holdout_cost": J_base, "shrink": 0.0,
-                                     "significant": sig_t, "params": {},
-                                     "method": "elimination: unexplained broadband excess misfit (filter error pending)",
-                                     "excess_ratio": J_base})
-        if sig_t:
-            best = report["candidates"][-1]
+        cand, series["turbulence"] = _turbulence_candidate(base.fitted_values, train_runs, base_runs, z_base, channels,
+                                                           rng, say)
+        report["candidates"].append(cand)
+    best = max((c for c in report["candidates"] if c["significant"]), key=lambda c: c["shrink"], default=None)
     report["candidates"].sort(key=lambda c: (not c["significant"], -(c["shrink"] or 0.0)))
     report["verdict"] = {"effect": best["effect"], "shrink": best["shrink"]} if best else {"effect": None, "shrink": 0.0}
     report["wall_s"] = time.perf_counter() - t_start

@@ -1,0 +1,226 @@
+"""Turbulence judged by the filter-error method, for the diagnosis (docs/diagnosis.md).
+
+Turbulence is process noise: an output-error refit cannot follow one realisation
+of it. Instead the nominal fit's residuals e = measured - simulated are modelled
+as the response of the flight dynamics, linearised about the glide trim, to gusts
+on the model's gust inputs (gust_u, gust_v, gust_w: along heading, right, down),
+plus the records' sensor noise:
+
+    x' = A x + B g,   g = Dryden shaping filters driven by unit white noise,
+    e  = C x + D g + v,   v ~ N(0, noise_std^2),
+
+A from the C++ linearisation (reduced coordinates on the constraint manifold), B,
+C, D by central differences of the constrained accelerations and of the sensor
+model. The gust intensities sigma_u, sigma_v, sigma_w are fitted by maximum
+likelihood on the training residuals; a Kalman filter (C++) with them then
+predicts the hold-out residuals one sample ahead, and its innovations take the
+place of a refit's residuals.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+from scipy.optimize import minimize
+
+from . import _core
+from .flight import GUSTS, Flight
+from .sensors import SENSOR_CHANNELS, sensor_config
+
+GUST_NAMES = ("u", "v", "w")
+
+
+@dataclass
+class ResidualModel:
+    """Discrete residual model of one record: x_{k+1} = Phi x_k + w_k, e_k = C x_k + v_k.
+    Q and P0 hold one matrix per gust component at unit intensity: the process-noise
+    covariance over one sample and the initial covariance are sum_i sigma_i^2 Q[i],
+    sum_i sigma_i^2 P0[i]."""
+    Phi: np.ndarray
+    Q: np.ndarray
+    P0: np.ndarray
+    C: np.ndarray
+
+    def innovations(self, sigma, E: np.ndarray, R: np.ndarray) -> dict:
+        """The Kalman filter over the residuals E (N x channels, NaN = missing) with noise variances R."""
+        s2 = np.asarray(sigma, float) ** 2
+        return _core.linear_filter_innovations(self.Phi, np.tensordot(s2, self.Q, 1), self.C, R, E,
+                                               np.zeros(len(self.Phi)), np.tensordot(s2, self.P0, 1))
+
+
+def dryden_filters(T) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Dryden shaping filters at unit intensity (the spectra of cpp/src/turbulence.cpp), time
+    constants T = L / V per component: s' = F s + G w (w unit white), gusts = H s. u is first-order,
+    v and w are (1 + sqrt(3) T s) / (1 + T s)^2, in states scaled to a stationary variance of 1/4
+    each (the covariance stays well conditioned for T of tens of seconds)."""
+    F, G, H = np.zeros((5, 5)), np.zeros((5, 3)), np.zeros((3, 5))
+    F[0, 0], G[0, 0], H[0, 0] = -1.0 / T[0], np.sqrt(2.0 / T[0]), 1.0
+    for k in (1, 2):
+        i, Tk = 2 * k - 1, T[k]
+        F[i:i + 2, i:i + 2] = [[0.0, 1.0 / Tk], [-1.0 / Tk, -2.0 / Tk]]
+        G[i + 1, k] = 1.0 / np.sqrt(Tk)
+        H[k, i:i + 2] = [1.0, np.sqrt(3.0)]
+    return F, G, H
+
+
+def flight_linearisation(flight: Flight, trim, record_meta: dict, channels, step: float):
+    """A, B (state x = [y; y'] of alexcore.modes / equilibrium.hpp; the gust inputs) and C, D (the
+    channels from x and from the gusts) about a trim. The specific forces see the gusts directly (D)."""
+    system, model = flight.system, flight.system.model
+    p = flight.parameter_vector()
+    lin = _core.linearize(system, p, flight.input_table([0.0, 1.0], [trim.delta_l] * 2, [trim.delta_r] * 2),
+                          0.0, trim.q, trim.v)
+    A, N = lin["A"], lin["N"]
+    nd = N.shape[1]
+    names = list(system.input_names)
+    u0 = np.zeros(len(names))
+    u0[names.index("delta_l")], u0[names.index("delta_r")] = trim.delta_l, trim.delta_r
+    gust = [names.index(g) for g in GUSTS]
+    cfg = sensor_config(flight.description, record_meta)
+    data = model.create_data()
+    rows = [SENSOR_CHANNELS.index(c) for c in channels]
+
+    def respond(z):   # z = [x; gusts] -> [reduced accelerations y''; channels]
+        u = u0.copy()
+        u[gust] = z[2 * nd:]
+        q = _core.integrate(model, trim.q, N @ z[:nd])
+        v = trim.v + N @ z[nd:2 * nd]
+        vdot, _ = _core.constrained_accelerations(system, p, u, 0.0, q, v)
+        return np.concatenate([N.T @ vdot, _core.measure(model, data, cfg, q, v, vdot)[rows]])
+
+    J = np.column_stack([(respond(step * e) - respond(-step * e)) / (2 * step) for e in np.eye(2 * nd + 3)])
+    B = np.zeros((2 * nd, 3))
+    B[nd:] = J[:nd, 2 * nd:]
+    return A, B, J[nd:, :2 * nd], J[nd:, 2 * nd:]
+
+
+def seen_part(A, B, C, D):
+    """(A, B, C, D) without the states that neither the dynamics nor the channels see (the position:
+    the null space of [A; C], which is A-invariant, so the rest evolves on its own)."""
+    _, s, Vt = np.linalg.svd(np.vstack([A, C]))
+    keep = Vt[: int(np.sum(s > 1e-9 * s[0]))].T
+    return keep.T @ A @ keep, keep.T @ B, C @ keep, D
+
+
+def residual_model(flight: Flight, trim, record_meta: dict, channels, dt: float, step: float) -> ResidualModel:
+    """The flight dynamics about the trim driven by Dryden gusts, seen in the channels, discretised
+    exactly over dt (Van Loan), the unseen states dropped (seen_part). Gusts start stationary, the
+    airframe at trim (as the nominal simulation does)."""
+    A, B, C, D = seen_part(*flight_linearisation(flight, trim, record_meta, channels, step))
+    scales = _core.dryden_scales(1.0, flight.altitude(trim))
+    Fg, Gg, Hg = dryden_filters(np.asarray(scales["length"]) / trim.airspeed)
+    nx, n = len(A), len(A) + len(Fg)
+    F = np.block([[A, B @ Hg], [np.zeros((len(Fg), nx)), Fg]])
+    Q, P0 = np.zeros((3, n, n)), np.zeros((3, n, n))
+    for i in range(3):
+        Gi = np.zeros(n)
+        Gi[nx:] = Gg[:, i]
+        E = scipy.linalg.expm(np.block([[-F, np.outer(Gi, Gi)], [np.zeros((n, n)), F.T]]) * dt)
+        Phi = E[n:, n:].T
+        Q[i] = Phi @ E[:n, n:]
+        P0[i, nx:, nx:] = scipy.linalg.solve_continuous_lyapunov(Fg, -np.outer(Gg[:, i], Gg[:, i]))
+    return ResidualModel(Phi, 0.5 * (Q + Q.transpose(0, 2, 1)), P0, np.hstack([C, D @ Hg]))
+
+
+def _heading_turn(psi, channels, E, back: bool = False) -> np.ndarray:
+    """vn, ve turned into the heading axes (forward, right) by the measured heading psi, where the
+    model trimmed at heading 0 gives them and the gusts act; back: from heading axes to north, east."""
+    E = np.array(E, float)
+    if "vn" not in channels:
+        return E
+    i, j = channels.index("vn"), channels.index("ve")
+    c, s = np.cos(psi), np.sin(psi) * (-1.0 if back else 1.0)
+    E[:, i], E[:, j] = c * E[:, i] + s * E[:, j], -s * E[:, i] + c * E[:, j]
+    return E
+
+
+def _record_problem(flight, trim, rec, M, Y, channels, step):
+    """(residual model, residuals in heading axes, noise variances) of one record."""
+    if ("vn" in channels) != ("ve" in channels):
+        raise ValueError("the filter-error turbulence judgement needs both vn and ve, or neither")
+    if "vn" in channels and rec.noise_std["vn"] != rec.noise_std["ve"]:
+        raise ValueError(f"{rec.source}: noise_std of vn ({rec.noise_std['vn']}) and ve ({rec.noise_std['ve']}) "
+                         f"differ; turning them into heading axes needs them equal")
+    R = np.array([rec.noise_std[c] ** 2 for c in channels])
+    E = _heading_turn(rec.channel("psi"), channels, M - Y)
+    return residual_model(flight, trim, rec.meta, channels, 1.0 / float(rec.rate_hz), step), E, R
+
+
+def fit_gust_intensities(problems, start: float, bounds, ftol: float, hessian_step: float):
+    """Maximum-likelihood gust intensities sigma_u, v, w [m/s] (over ln sigma, within bounds) from
+    the residuals of several records; their standard deviations from the curvature of the
+    likelihood (inf where it is flat, e.g. at the lower bound)."""
+    def nll(log_sigma):
+        return sum(m.innovations(np.exp(log_sigma), E, R)["neg_log_likelihood"] for m, E, R in problems)
+
+    lo, hi = np.log(bounds)
+    res = minimize(nll, np.full(3, np.log(start)), method="L-BFGS-B", bounds=[(lo, hi)] * 3, options={"ftol": ftol})
+    H = _hessian(nll, res.x, res.fun, hessian_step)
+    try:
+        np.linalg.cholesky(H)
+        std_log = np.sqrt(np.diag(np.linalg.inv(H)))
+    except np.linalg.LinAlgError:
+        std_log = np.full(3, np.inf)
+    sigma = np.exp(res.x)
+    return sigma, sigma * std_log, res
+
+
+def _hessian(f, x, fx, h):
+    """Central second differences of f at x (fx = f(x))."""
+    n = len(x)
+    H = np.zeros((n, n))
+    e = h * np.eye(n)
+    for a in range(n):
+        H[a, a] = (f(x + e[a]) - 2 * fx + f(x - e[a])) / (h * h)
+        for b in range(a):
+            H[a, b] = H[b, a] = (f(x + e[a] + e[b]) - f(x + e[a] - e[b]) - f(x - e[a] + e[b])
+                                 + f(x - e[a] - e[b])) / (4 * h * h)
+    return H
+
+
+def _whiteness(rec, series, channels, max_lag) -> list:
+    """Ljung-Box Q of each channel at its own sample rate (25 Hz video channels every other row)."""
+    out = []
+    rates = rec.meta.get("channel_rate_hz", {})
+    for j, c in enumerate(channels):
+        k = max(1, round(float(rec.rate_hz) / float(rates.get(c, rec.rate_hz))))
+        first = int(np.argmax(np.isfinite(series[:, j])))
+        x = series[first::k, j]
+        out.append(_core.channel_statistics(x, x, x, max_lag).ljung_box)
+    return out
+
+
+def judge_turbulence(fitted: dict, train_runs, holdout_runs, channels, config: dict) -> tuple[list, dict]:
+    """The filter-error judgement: gust intensities fitted on the training residuals, the hold-out
+    residuals filtered with them. Returns the hold-out runs [(record, measured, one-step prediction)]
+    (their residuals are the innovations, in north/east again) and what the candidate reports:
+    params, normalised innovation squared (NIS: innovations over their predicted variance; ~1 when
+    the gust model accounts for the misfit), whiteness of innovations against residuals."""
+    channels = list(channels)
+    flight = Flight.build(params=fitted)
+    trim = flight.trim()
+    step = float(config["difference_step"])
+    train = [_record_problem(flight, trim, rec, M, Y, channels, step) for rec, M, Y in train_runs]
+    sigma, std, res = fit_gust_intensities(train, float(config["sigma_start_ms"]), config["sigma_bounds_ms"],
+                                           float(config["ftol"]), float(config["hessian_step"]))
+    runs, nis, q_res, q_inn = [], [], np.zeros(len(channels)), np.zeros(len(channels))
+    for rec, M, Y in holdout_runs:
+        model, E, R = _record_problem(flight, trim, rec, M, Y, channels, step)
+        f = model.innovations(sigma, E, R)
+        nis.append(f["innovations"] ** 2 / f["innovation_variance"])
+        nu = _heading_turn(rec.channel("psi"), channels, f["innovations"], back=True)
+        runs.append((rec, M, M - nu))
+        q_res += _whiteness(rec, M - Y, channels, int(config["max_lag"]))
+        q_inn += _whiteness(rec, nu, channels, int(config["max_lag"]))
+    nis = np.vstack(nis)
+    info = {
+        "params": {f"sigma_{g}_ms": {"value": float(s), "std": float(d)} for g, s, d in zip(GUST_NAMES, sigma, std)},
+        "normalised_innovation_squared": float(np.nanmean(nis)),
+        "channel_nis": {c: float(np.nanmean(nis[:, j])) for j, c in enumerate(channels)},
+        "whiteness": {"ljung_box_residual": dict(zip(channels, map(float, q_res))),
+                      "ljung_box_innovation": dict(zip(channels, map(float, q_inn))),
+                      "ratio": float(q_inn.sum() / q_res.sum())},
+        "train_neg_log_likelihood": float(res.fun), "likelihood_evaluations": int(res.nfev),
+    }
+    return runs, info
