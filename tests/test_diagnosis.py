@@ -1,18 +1,20 @@
 """The gap diagnosis on dev pairs (train -> hold-out). The truth files are read
 here only to compare; the diagnosis must never open them. Candidates are
 restricted to keep the suite's time: the verdict must pick the true effect
-among a process and a measurement candidate, and null on the nominal pair."""
+among process and measurement candidates and turbulence (filter error, which
+must not claim the deterministic effects' misfit), and null on the nominal pair."""
 import builtins
 import json
 from pathlib import Path
 
 import pytest
 
+from alexcore import _core
 from alexcore.diagnosis import diagnose
 from conftest import SHARED
 
 DEV = SHARED / "flight-data/dev"
-CANDIDATES = ["actuator_lag", "camera_misalignment", "steady_wind"]
+CANDIDATES = ["actuator_lag", "camera_misalignment", "steady_wind", "turbulence"]
 
 
 @pytest.fixture
@@ -30,13 +32,19 @@ def no_truth(monkeypatch):
     monkeypatch.setattr(Path, "read_text", guarded_read)
 
 
-def truth_effect(pair):
-    effects = json.loads((DEV / f"dev_{pair}_holdout.truth.json").read_text())["effects"]
-    return effects[0]["name"] if effects else None
+def truth(pair):
+    return json.loads((DEV / f"dev_{pair}_holdout.truth.json").read_text())
 
 
-PAIRS = ["actuator_lag", "camera_misalignment", "steady_wind", "nominal"]
-EXPECTED = {pair: truth_effect(pair) for pair in PAIRS}   # read before the guard is on
+def gust_intensities(truth):
+    """The Dryden sigma_u, v, w [m/s] the truth simulator flew (its altitude: h0_agl less the drop height)."""
+    w20 = truth["effects"][0]["params"]["w20_ms"]
+    return _core.dryden_scales(w20, truth["parameters"]["h0_agl"] - truth["parameters"]["z0_drop"])["sigma"]
+
+
+PAIRS = ["actuator_lag", "camera_misalignment", "steady_wind", "turbulence", "nominal"]
+EXPECTED = {pair: (truth(pair)["effects"] or [{"name": None}])[0]["name"] for pair in PAIRS}   # before the guard is on
+GUSTS = gust_intensities(truth("turbulence"))
 
 
 @pytest.mark.parametrize("pair", PAIRS)
@@ -57,6 +65,11 @@ def test_verdict_names_the_true_effect(pair, no_truth):
         if expected == "steady_wind":   # 4 m/s from 270 deg: blowing east
             wind = top["params"]
             assert abs(wind["east_ms"]["value"] - 4.0) < 0.5 and abs(wind["north_ms"]["value"]) < 0.5
+        if expected == "turbulence":    # light: 0.77 m/s in each component; measured 0.83, 0.89, 0.79
+            for g, sigma in zip("uvw", GUSTS):
+                assert 1 / 1.5 < top["params"][f"sigma_{g}_ms"]["value"] / sigma < 1.5
+        turbulence = next(c for c in cands if c["effect"] == "turbulence")
+        assert turbulence["significant"] == (expected == "turbulence")
     else:
         assert not any(c["significant"] for c in cands)
         assert report["baseline"]["holdout_cost"] < 1.5   # a well-modelled flight: the noise level
