@@ -1,7 +1,8 @@
 """Sim-to-real gap diagnosis: where the hold-out misfit lies (channel,
 maneuver segment, frequency band), which candidate effect of the effect
 library explains it (each refitted on the training records and judged on the
-hold-out records only), and how far it shrinks. Never reads .truth.json.
+hold-out records only; turbulence, process noise, by the filter-error method of
+turbulence_filter.py instead), and how far it shrinks. Never reads .truth.json.
 
 Cost: the noise-normalised hold-out cost J = mean over channels and samples
 of (measured - simulated)^2 / sigma^2, sigma the records' stated noise_std
