@@ -157,11 +157,12 @@ def holdout_statistics(flight: Flight, records, fitted: dict, channels: list[str
 
 def fit_records(records, params="lateral", channels=None, effects=(), holdout=(), bounds=None,
                 start: dict | None = None, max_iterations: int | None = None, progress=True,
-                noise: str = "estimate") -> FlightFit:
+                noise: str = "estimate", n_threads: int | None = None) -> FlightFit:
     """Output-error fit of the named parameters (or groups: "lateral",
     "longitudinal") to one or several records at once (shared parameters).
     effects: effect specs (as parse_effects) switched on in the model; their
-    parameters can be fitted by their names "effect.param"."""
+    parameters can be fitted by their names "effect.param".
+    n_threads: finite-difference threads (None: the estimator's default, 2)."""
     effects = effect_dicts(effects)
     flight = Flight.build(effects=[e for e in effects if e["name"] not in MEASUREMENT_EFFECTS],
                           params={k: v for k, v in (start or {}).items() if k not in SENSOR_PARAMETERS})
@@ -185,6 +186,8 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     opts.max_outer_iterations = int(CONFIG["max_noise_updates"])
     opts.tolerance = float(CONFIG["tolerance"])
     opts.fd_step = float(CONFIG["fd_step"])
+    if n_threads is not None:
+        opts.n_threads = int(n_threads)
     lower, upper = np.full(len(fitted), -np.inf), np.full(len(fitted), np.inf)
     for n, (lo, hi) in (bounds or {}).items():
         if n not in fitted:
