@@ -13,8 +13,12 @@ significant and the added parameters pay on data they were not fitted to.
 """
 from __future__ import annotations
 
+import multiprocessing
+import os
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -126,8 +130,81 @@ def _bootstrap_lower(runs, z_base, z_cand, rng, n, q):
     return float(np.quantile(stats, q))
 
 
-def diagnose(train, holdout, effects=None, progress=True) -> dict:
-    """Diagnose the gap between the model and the records (paths, stems or Records)."""
+def _refit(name, train, holdout, start_values, config, n_threads):
+    """One candidate: its effect switched on, its parameters and the nominal ones refitted on the
+    training records, then the hold-out records flown. Runs in a worker process (local pool or
+    Dask), hence top level with picklable arguments (Records pickle)."""
+    t0 = time.perf_counter()
+    cand = config["candidates"][name]
+    channels = list(config["channels"])
+    effect = [{"name": name, "params": {}}]
+    fit = fit_records(train, params=list(config["nominal_parameters"]) + list(cand["params"]), channels=channels,
+                      effects=effect, start={**start_values, **cand.get("fixed", {}), **cand["params"]},
+                      bounds={k: tuple(v) for k, v in cand.get("bounds", {}).items()},
+                      max_iterations=config["max_iterations"], progress=False, noise="record", n_threads=n_threads)
+    flight = Flight.build(effects=[e for e in effect if name not in MEASUREMENT_EFFECTS], params=cand.get("fixed", {}))
+    runs = simulate_records(flight, holdout, fit.fitted_values, channels, effect)
+    return {"fitted": fit.fitted_values, "std": {n: p.std for n, p in fit.result.parameters.items()},
+            "simulated": [Y for _, _, Y in runs], "wall_s": time.perf_counter() - t0}
+
+
+@contextmanager
+def _executor(scheduler, max_workers, n_tasks):
+    """(a concurrent.futures executor, how many tasks it runs at once): the Dask cluster at the
+    scheduler address, or a local pool of spawned processes (a child forked from a process that
+    ran the C++ core's threads can deadlock)."""
+    if scheduler:
+        from dask.distributed import Client
+        with Client(scheduler) as client:
+            yield client.get_executor(), max(1, min(sum(client.nthreads().values()), n_tasks))
+    else:
+        n = max(1, min(max_workers or os.cpu_count() or 1, n_tasks))
+        with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn")) as pool:
+            yield pool, n
+
+
+def _baseline_report(base, base_runs, z_base, train, channels, rate):
+    """The baseline's costs and parameters, and where its hold-out misfit lies."""
+    return {
+        "baseline": {
+            "holdout_cost": _cost(z_base),
+            "train_cost": _cost(_z2(simulate_records(Flight.build(), train, base.fitted_values, channels), channels)),
+            "channel_rms": {c: float(np.sqrt(np.nanmean(np.concatenate([(M - Y)[:, j] ** 2 for _, M, Y in base_runs]))))
+                            for j, c in enumerate(channels)},
+            "parameters": {n: {"value": e.value, "std": e.std} for n, e in base.result.parameters.items()}},
+        "where": _where(base_runs, z_base, channels, rate),
+        "residuals": _residual_character(base_runs, channels),
+    }
+
+
+def _judge(name, out, base, base_runs, z_base, J_base, channels):
+    """The candidate's report entry and hold-out runs from a worker's refit."""
+    sig = CONFIG["significance"]
+    runs = [(rec, M, Y) for (rec, M, _), Y in zip(base_runs, out["simulated"])]
+    z = _z2(runs, channels)
+    J = _cost(z)
+    shrink = 1.0 - J / J_base
+    rng = np.random.default_rng([sig["seed"], ALL_EFFECTS.index(name)])   # the same draws in any completion order
+    lower = _bootstrap_lower(base_runs, z_base, z, rng, sig["bootstrap"], sig["quantile"])
+    fitted = out["fitted"]
+    entry = {
+        "effect": name, "holdout_cost": J, "shrink": shrink,
+        "significant": bool(shrink >= sig["min_shrink"] and lower > 0.0), "bootstrap_lower": lower,
+        "params": {k.split(".", 1)[1]: {"value": fitted[k], "std": out["std"][k]}
+                   for k in CONFIG["candidates"][name]["params"]},
+        "masking_sigma": {n: (fitted[n] - base.fitted_values[n]) / max(base.result.parameters[n].std, 1e-300)
+                          for n in CONFIG["nominal_parameters"]},
+        "channel_shrink": {c: float(1.0 - np.nanmean(np.concatenate([zz[:, j] for zz in z]))
+                                    / np.nanmean(np.concatenate([zz[:, j] for zz in z_base])))
+                           for j, c in enumerate(channels)},
+        "wall_s": out["wall_s"]}
+    return entry, runs
+
+
+def diagnose(train, holdout, effects=None, progress=True, scheduler=None, max_workers=None) -> dict:
+    """Diagnose the gap between the model and the records (paths, stems or Records).
+    The candidate refits run in parallel: on the Dask cluster at the scheduler address, or in a
+    local pool of max_workers processes (None: one per core)."""
     say = _say if progress else (lambda m: None)
     t_start = time.perf_counter()
     channels = list(CONFIG["channels"])
@@ -136,6 +213,7 @@ def diagnose(train, holdout, effects=None, progress=True) -> dict:
     for e in effects:
         if e not in CONFIG["candidates"]:
             raise ValueError(f"unknown candidate effect '{e}' (known: {', '.join(ALL_EFFECTS)})")
+    refits = [e for e in effects if e != "turbulence"]
     train, holdout = _records(train), _records(holdout)
     rate = float(holdout[0].rate_hz)
     say(f"baseline: fitting {', '.join(nominal)} to {len(train)} training record(s)")
@@ -145,58 +223,33 @@ def diagnose(train, holdout, effects=None, progress=True) -> dict:
     z_base = _z2(base_runs, channels)
     J_base = _cost(z_base)
     say(f"baseline hold-out cost {J_base:.4f} (1 = noise only)")
-    report = {
-        "baseline": {"holdout_cost": J_base, "train_cost": _cost(_z2(simulate_records(
-            Flight.build(), train, base.fitted_values, channels), channels)),
-            "channel_rms": {c: float(np.sqrt(np.nanmean(np.concatenate([(M - Y)[:, j] ** 2 for _, M, Y in base_runs]))))
-                            for j, c in enumerate(channels)},
-            "parameters": {n: {"value": e.value, "std": e.std} for n, e in base.result.parameters.items()}},
-        "where": _where(base_runs, z_base, channels, rate),
-        "residuals": _residual_character(base_runs, channels),
-        "candidates": [],
-    }
-    sig = CONFIG["significance"]
-    rng = np.random.default_rng(sig["seed"])
-    series = {"baseline": base_runs}
-    for name in effects:
-        if name == "turbulence":
-            continue
-        cand = CONFIG["candidates"][name]
-        t0 = time.perf_counter()
-        params = nominal + list(cand["params"])
-        start = {**base.fitted_values, **cand.get("fixed", {}), **cand["params"]}
-        bounds = {k: tuple(v) for k, v in cand.get("bounds", {}).items()}
-        effect = [{"name": name, "params": {}}]
+    done, runs = {}, {}   # by candidate, in completion order
+    with _executor(scheduler, max_workers, len(refits)) as (pool, n_parallel):
+        # One finite-difference thread per fit when the fits themselves share the cores.
+        n_threads = 1 if n_parallel > 1 else None
+        futures = {pool.submit(_refit, name, train, holdout, base.fitted_values, CONFIG, n_threads): name
+                   for name in refits}
+        say(f"{len(refits)} candidate refit(s), {n_parallel} at a time "
+            f"({'Dask at ' + scheduler if scheduler else 'local processes'})")
         try:
-            fit = fit_records(train, params=params, channels=channels, effects=effect, start=start, bounds=bounds,
-                              max_iterations=CONFIG["max_iterations"], progress=False, noise="record")
-            flight = Flight.build(effects=[e for e in effect if name not in MEASUREMENT_EFFECTS],
-                                  params=cand.get("fixed", {}))
-            runs = simulate_records(flight, holdout, fit.fitted_values, channels, effect)
-        except (RuntimeError, ValueError) as e:
-            say(f"{name}: refit failed ({e}); not significant")
-            report["candidates"].append({"effect": name, "holdout_cost": None, "shrink": 0.0, "significant": False,
-                                         "params": {}, "error": str(e)})
-            continue
-        z = _z2(runs, channels)
-        J = _cost(z)
-        shrink = 1.0 - J / J_base
-        lower = _bootstrap_lower(base_runs, z_base, z, rng, sig["bootstrap"], sig["quantile"])
-        significant = bool(shrink >= sig["min_shrink"] and lower > 0.0)
-        masking = {n: (fit.fitted_values[n] - base.fitted_values[n]) / max(base.result.parameters[n].std, 1e-300)
-                   for n in nominal}
-        series[name] = runs
-        report["candidates"].append({
-            "effect": name, "holdout_cost": J, "shrink": shrink, "significant": significant,
-            "bootstrap_lower": lower,
-            "params": {k.split(".", 1)[1]: {"value": fit.fitted_values[k], "std": fit.result.parameters[k].std}
-                       for k in cand["params"]},
-            "masking_sigma": masking,
-            "channel_shrink": {c: float(1.0 - np.nanmean(np.concatenate([zz[:, j] for zz in z]))
-                                        / np.nanmean(np.concatenate([zz[:, j] for zz in z_base])))
-                               for j, c in enumerate(channels)}})
-        say(f"{name}: hold-out cost {J:.4f}, shrink {shrink:+.3f}, "
-            f"{'significant' if significant else 'not significant'} ({time.perf_counter() - t0:.1f} s)")
+            report = _baseline_report(base, base_runs, z_base, train, channels, rate)   # while the workers fit
+            for fut in as_completed(futures):
+                name = futures[fut]
+                try:
+                    out = fut.result()
+                except Exception as e:   # a failed fit, a lost worker or process: this candidate only
+                    say(f"{name}: refit failed ({e}); not significant")
+                    done[name] = {"effect": name, "holdout_cost": None, "shrink": 0.0, "significant": False,
+                                  "params": {}, "error": str(e)}
+                    continue
+                entry, runs[name] = _judge(name, out, base, base_runs, z_base, J_base, channels)
+                done[name] = entry
+                say(f"{name}: hold-out cost {entry['holdout_cost']:.4f}, shrink {entry['shrink']:+.3f}, "
+                    f"{'significant' if entry['significant'] else 'not significant'} ({entry['wall_s']:.1f} s)")
+        finally:
+            for fut in futures:   # on an error here, do not wait for the refits not yet started
+                fut.cancel()
+    report["candidates"] = [done[name] for name in refits]   # the request's order, not the completion order
     best = max((c for c in report["candidates"] if c["significant"]), key=lambda c: c["shrink"], default=None)
     if "turbulence" in effects:
         # By elimination until the filter-error method runs on ALEX (data/diagnosis.toml).
@@ -214,6 +267,6 @@ def diagnose(train, holdout, effects=None, progress=True) -> dict:
     report["candidates"].sort(key=lambda c: (not c["significant"], -(c["shrink"] or 0.0)))
     report["verdict"] = {"effect": best["effect"], "shrink": best["shrink"]} if best else {"effect": None, "shrink": 0.0}
     report["wall_s"] = time.perf_counter() - t_start
-    report["_series"] = series
+    report["_series"] = {"baseline": base_runs, **{n: runs[n] for n in refits if n in runs}}
     say(f"verdict: {report['verdict']['effect']} ({report['wall_s']:.0f} s)")
     return report

@@ -9,6 +9,8 @@ def add_parser(sub):
     p.add_argument("--train", nargs="+", required=True, help="training records")
     p.add_argument("--holdout", nargs="+", required=True, help="hold-out records")
     p.add_argument("--effects", help="comma-separated candidate effects (default: all of the library)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run the candidate refits on this Dask scheduler (default: local processes, one per core)")
     p.add_argument("--out", required=True, help="output directory: diagnosis.json, report.html")
     p.set_defaults(func=run)
 
@@ -18,7 +20,7 @@ def run(args):
     from ..diagnosis import CONFIG, diagnose
     from ..diagnosis_report import write_html
     effects = [e for e in args.effects.split(",") if e] if args.effects else None
-    report = diagnose(args.train, args.holdout, effects=effects)
+    report = diagnose(args.train, args.holdout, effects=effects, scheduler=args.scheduler)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     with atomic_outputs(out / "diagnosis.json", out / "report.html") as (js, page):
