@@ -1,8 +1,10 @@
 """The gap diagnosis on dev pairs (train -> hold-out). The truth files are read
 here only to compare; the diagnosis must never open them. Candidates are
 restricted to keep the suite's time: the verdict must pick the true effect
-among a process and a measurement candidate, and null on the nominal pair."""
+among a process and a measurement candidate, and null on the nominal pair.
+The candidate refits run in a local process pool, or on a Dask cluster with the same result."""
 import builtins
+import functools
 import json
 from pathlib import Path
 
@@ -39,9 +41,15 @@ PAIRS = ["actuator_lag", "camera_misalignment", "steady_wind", "nominal"]
 EXPECTED = {pair: truth_effect(pair) for pair in PAIRS}   # read before the guard is on
 
 
+@functools.cache
+def diagnosed(pair):
+    """The local-pool diagnosis of a dev pair, run once for the tests that read it."""
+    return diagnose([DEV / f"dev_{pair}_train"], [DEV / f"dev_{pair}_holdout"], effects=CANDIDATES, progress=False)
+
+
 @pytest.mark.parametrize("pair", PAIRS)
 def test_verdict_names_the_true_effect(pair, no_truth):
-    report = diagnose([DEV / f"dev_{pair}_train"], [DEV / f"dev_{pair}_holdout"], effects=CANDIDATES, progress=False)
+    report = diagnosed(pair)
     expected = EXPECTED[pair]
     assert report["verdict"]["effect"] == expected
     for key in ("channels", "segments", "bands"):
@@ -60,3 +68,15 @@ def test_verdict_names_the_true_effect(pair, no_truth):
     else:
         assert not any(c["significant"] for c in cands)
         assert report["baseline"]["holdout_cost"] < 1.5   # a well-modelled flight: the noise level
+
+
+def test_dask_scheduler_gives_the_local_result(no_truth):
+    from dask.distributed import LocalCluster
+    pair = "actuator_lag"
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        report = diagnose([DEV / f"dev_{pair}_train"], [DEV / f"dev_{pair}_holdout"], effects=CANDIDATES,
+                          progress=False, scheduler=cluster.scheduler_address)
+    local = diagnosed(pair)
+    assert report["verdict"]["effect"] == local["verdict"]["effect"]
+    costs = lambda r: {c["effect"]: c["holdout_cost"] for c in r["candidates"]}
+    assert costs(report) == pytest.approx(costs(local), rel=1e-9)
