@@ -2,8 +2,10 @@
 here only to compare; the diagnosis must never open them. Candidates are
 restricted to keep the suite's time: the verdict must pick the true effect
 among process and measurement candidates and turbulence (filter error, which
-must not claim the deterministic effects' misfit), and null on the nominal pair."""
+must not claim the deterministic effects' misfit), and null on the nominal pair.
+The candidate refits run in a local process pool, or on a Dask cluster with the same result."""
 import builtins
+import functools
 import json
 from pathlib import Path
 
@@ -47,9 +49,15 @@ EXPECTED = {pair: (truth(pair)["effects"] or [{"name": None}])[0]["name"] for pa
 GUSTS = gust_intensities(truth("turbulence"))
 
 
+@functools.cache
+def diagnosed(pair):
+    """The local-pool diagnosis of a dev pair, run once for the tests that read it."""
+    return diagnose([DEV / f"dev_{pair}_train"], [DEV / f"dev_{pair}_holdout"], effects=CANDIDATES, progress=False)
+
+
 @pytest.mark.parametrize("pair", PAIRS)
 def test_verdict_names_the_true_effect(pair, no_truth):
-    report = diagnose([DEV / f"dev_{pair}_train"], [DEV / f"dev_{pair}_holdout"], effects=CANDIDATES, progress=False)
+    report = diagnosed(pair)
     expected = EXPECTED[pair]
     assert report["verdict"]["effect"] == expected
     for key in ("channels", "segments", "bands"):
@@ -73,3 +81,15 @@ def test_verdict_names_the_true_effect(pair, no_truth):
     else:
         assert not any(c["significant"] for c in cands)
         assert report["baseline"]["holdout_cost"] < 1.5   # a well-modelled flight: the noise level
+
+
+def test_dask_scheduler_gives_the_local_result(no_truth):
+    from dask.distributed import LocalCluster
+    pair = "actuator_lag"
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        report = diagnose([DEV / f"dev_{pair}_train"], [DEV / f"dev_{pair}_holdout"], effects=CANDIDATES,
+                          progress=False, scheduler=cluster.scheduler_address)
+    local = diagnosed(pair)
+    assert report["verdict"]["effect"] == local["verdict"]["effect"]
+    costs = lambda r: {c["effect"]: c["holdout_cost"] for c in r["candidates"]}
+    assert costs(report) == pytest.approx(costs(local), rel=1e-9)
