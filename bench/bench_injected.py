@@ -62,6 +62,30 @@ def markdown(rows, labels, magnitudes):
     return "\n".join(lines)
 
 
+def summarize(rows, a, effects, magnitudes, candidates, wall_s, final):
+    """Confusion matrix, detection and false-alarm rates of the pairs so far, written whole after
+    every pair (a long run leaves its partial result); printed at the end."""
+    labels = list(dict.fromkeys((candidates or ALL_EFFECTS) + ["null"]))
+    nominal = [x for x in rows if x["effect"] is None]
+    false_alarm = sum(x["verdict"] is not None for x in nominal) / max(len(nominal), 1)
+    def rate(e, m):   # None: not flown yet
+        sel = [x for x in rows if x["effect"] == e and x["magnitude"] == m]
+        return sum(x["verdict"] == e for x in sel) / len(sel) if sel else None
+    detection = {m: {e: rate(e, m) for e in effects} for m in magnitudes}
+    table = markdown(rows, labels, magnitudes)
+    summary = [f"false-alarm rate (verdict on a nominal pair): {false_alarm:.2f} ({len(nominal)} pairs)"]
+    summary += [f"detection rate, {m}: " + ", ".join(f"{e} {r:.2f}" for e, r in det.items() if r is not None)
+                for m, det in detection.items()]
+    if final:
+        print(table)
+        print("\n".join(summary))
+    a.out.mkdir(parents=True, exist_ok=True)
+    with atomic_outputs(a.out / "injected.json", a.out / "injected.md") as (js, md):
+        js.write_text(json.dumps({"rows": rows, "false_alarm_rate": false_alarm, "detection_rate": detection,
+                                  "seeds": a.seeds, "wall_s": wall_s, "complete": final}, indent=1))
+        md.write_text(table + "\n\n" + "\n".join(f"- {s}" for s in summary) + "\n")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--seeds", type=int, default=2)
@@ -85,21 +109,7 @@ def main(argv=None):
         print(f"[{k}/{len(todo)}] {effect or 'nominal'} ({mag}, seed {seed}): verdict {v['effect']}, "
               f"shrink {v['shrink']:.3f}, baseline cost {rep['baseline']['holdout_cost']:.2f} "
               f"({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
-    labels = list(dict.fromkeys((candidates or ALL_EFFECTS) + ["null"]))
-    nominal = [x for x in rows if x["effect"] is None]
-    false_alarm = sum(x["verdict"] is not None for x in nominal) / max(len(nominal), 1)
-    detection = {m: {e: sum(x["verdict"] == e for x in rows if x["effect"] == e and x["magnitude"] == m) / a.seeds
-                     for e in effects} for m in magnitudes}
-    table = markdown(rows, labels, magnitudes)
-    summary = [f"false-alarm rate (verdict on a nominal pair): {false_alarm:.2f} ({len(nominal)} pairs)"]
-    summary += [f"detection rate, {m}: " + ", ".join(f"{e} {r:.2f}" for e, r in det.items()) for m, det in detection.items()]
-    print(table)
-    print("\n".join(summary))
-    a.out.mkdir(parents=True, exist_ok=True)
-    with atomic_outputs(a.out / "injected.json", a.out / "injected.md") as (js, md):
-        js.write_text(json.dumps({"rows": rows, "false_alarm_rate": false_alarm, "detection_rate": detection,
-                                  "seeds": a.seeds, "wall_s": time.perf_counter() - t0}, indent=1))
-        md.write_text(table + "\n\n" + "\n".join(f"- {s}" for s in summary) + "\n")
+        summarize(rows, a, effects, magnitudes, candidates, time.perf_counter() - t0, final=k == len(todo))
     print(f"wrote {a.out}/injected.json, injected.md ({time.perf_counter() - t0:.0f} s)")
 
 
