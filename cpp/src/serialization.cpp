@@ -12,13 +12,6 @@ namespace {
 constexpr const char* kMagic = "alexcore-model";
 constexpr int kVersion = 1;
 
-// Shortest text that reads back to the same double.
-std::string number(double x) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  return std::string(buf, r.ptr);
-}
-
 void put(std::ostream& out, const char* key, const double* x, int n) {
   out << "  " << key;
   for (int i = 0; i < n; ++i) out << ' ' << number(x[i]);
@@ -149,13 +142,24 @@ Model deserialize_model(const std::string& text) {
   return builder.build();
 }
 
-Model read_model_file(const std::string& path) {
+std::string number(double x) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, r.ptr);
+}
+
+std::string read_text_file(const std::string& path, const std::string& what) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw ModelError(path + ": cannot open the model file");
+  if (!in) throw ModelError(path + ": cannot open the " + what + " file");
   std::ostringstream text;
   text << in.rdbuf();
+  return text.str();
+}
+
+Model read_model_file(const std::string& path) {
+  const std::string text = read_text_file(path, "model");
   try {
-    return deserialize_model(text.str());
+    return deserialize_model(text);
   } catch (const ModelError& e) {
     throw ModelError(path + ": " + e.what());
   }

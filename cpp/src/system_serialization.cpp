@@ -4,9 +4,7 @@
 // such a system throws naming the element.
 #include <algorithm>
 #include <cerrno>
-#include <charconv>
 #include <cstdlib>
-#include <fstream>
 #include <sstream>
 
 #include "alexcore/aerodynamics.hpp"
@@ -17,12 +15,6 @@ namespace alexcore {
 namespace {
 constexpr const char* kMagic = "alexcore-system";
 constexpr int kVersion = 1;
-
-std::string number(double x) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  return std::string(buf, r.ptr);
-}
 
 // A name is one token: no spaces or line breaks.
 const std::string& token(const std::string& name, const std::string& what) {
@@ -172,6 +164,10 @@ void write_force(Writer& w, const ForceElement& f) {
 std::shared_ptr<ForceElement> read_force(Reader& r, const std::string& type, int np, int nb, int ni) {
   const auto body = [&](bool world_ok) { return r.integer(world_ok ? -1 : 0, nb - 1); };
   const auto input = [&](bool none_ok) { return r.integer(none_ok ? -1 : 0, ni - 1); };
+  const auto points = [&](auto& e) {  // "points body_a a body_b b" of a two-point element
+    r.line("points");
+    e.body_a = body(true), e.a = r.vec3(), e.body_b = body(true), e.b = r.vec3();
+  };
   if (type == "joint_spring_damper") {
     auto e = std::make_shared<JointSpringDamper>();
     r.line("joint");
@@ -182,8 +178,7 @@ std::shared_ptr<ForceElement> read_force(Reader& r, const std::string& type, int
   }
   if (type == "point_spring_damper") {
     auto e = std::make_shared<PointSpringDamper>();
-    r.line("points");
-    e->body_a = body(true), e->a = r.vec3(), e->body_b = body(true), e->b = r.vec3();
+    points(*e);
     r.line("law");
     e->stiffness = r.ref(np), e->damping = r.ref(np), e->rest_length = r.ref(np), e->tension_only = r.integer(0, 1);
     r.line("curve");
@@ -192,8 +187,7 @@ std::shared_ptr<ForceElement> read_force(Reader& r, const std::string& type, int
   }
   if (type == "control_line") {
     auto e = std::make_shared<ControlLine>();
-    r.line("points");
-    e->body_a = body(true), e->a = r.vec3(), e->body_b = body(true), e->b = r.vec3();
+    points(*e);
     r.line("law");
     e->input = input(false), e->F0 = r.ref(np), e->k = r.ref(np), e->gain = r.ref(np);
     return e;
@@ -351,12 +345,9 @@ System deserialize_system(const std::string& text) {
 }
 
 System read_system_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ModelError(path + ": cannot open the system file");
-  std::ostringstream text;
-  text << in.rdbuf();
+  const std::string text = read_text_file(path, "system");
   try {
-    return deserialize_system(text.str());
+    return deserialize_system(text);
   } catch (const ModelError& e) {
     throw ModelError(path + ": " + e.what());
   }

@@ -11,6 +11,11 @@
 namespace alexcore {
 
 std::string serialize_model(const Model& model);
+
+// Shared by the text formats: the shortest text that reads back to the same
+// double, and a file's whole text (ModelError names the file; what: "model", ...).
+std::string number(double x);
+std::string read_text_file(const std::string& path, const std::string& what);
 // Rebuilds the model through ModelBuilder, so every body is checked again;
 // throws ModelError naming the line of malformed input.
 Model deserialize_model(const std::string& text);
