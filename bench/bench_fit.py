@@ -3,11 +3,12 @@ does it (record from card A, seed 1; start values the truth + 20 %; channels
 of data/fitting.toml), against the baseline a scientific-Python user would
 write over the same C++ simulator.
 
-  alexcore   fitting.fit_records: Ceres Levenberg-Marquardt in C++, forward
-             differences spread over 2 threads (EstimatorOptions.n_threads;
-             fit_records has no knob for it). Run with R estimated (the demo's
-             fit) on both cores and on one core, and with R fixed at the
-             record's noise_std (the baseline's objective) on one core.
+  alexcore   fitting.fit_records: Ceres Levenberg-Marquardt in C++, the
+             Jacobian from IDAS forward sensitivities (data/fitting.toml).
+             Run with R estimated (the demo's fit) on both cores and on one
+             core, and with R fixed at the record's noise_std (the baseline's
+             objective) on one core; the last also with forward differences
+             (jacobian="differences", the former default), for the choice.
   baseline   scipy.optimize.least_squares (trf, 2-point differences, x_scale
              the start values) on (measured - simulated) / noise_std, NaNs
              dropped, one fitting.record_simulator called from Python. Not
@@ -73,13 +74,15 @@ def main():
     truth, names = nominal.parameters, nominal.lateral_parameters
     start = {n: truth[n] * (1.0 + OFFSET) for n in names}
     channels = list(CONFIG["channels"])
-    fit = lambda noise: fit_records([rec], params=names, start=start, noise=noise, progress=False)  # noqa: E731
+    fit = lambda noise, jacobian=None: fit_records([rec], params=names, start=start, noise=noise,  # noqa: E731
+                                                   progress=False, jacobian=jacobian)
 
     os.sched_setaffinity(0, ALL_CORES)   # the fit's difference threads inherit this
     both = timed(lambda: fit("estimate"))
     os.sched_setaffinity(0, {0})
     est = timed(lambda: fit("estimate"))
     fixed = timed(lambda: fit("record"))
+    differenced = timed(lambda: fit("record", "differences"))
 
     res = WeightedResiduals(rec, names, start, channels)
     theta0 = np.array([start[n] for n in names])
@@ -92,7 +95,8 @@ def main():
           f"channels {' '.join(channels)}")
     print(f"load average {load:.2f} before the runs, {os.cpu_count()} cores (shared machine: timings are noisy)")
     rows = [("alexcore, R estimated, both cores", both), ("alexcore, R estimated, one core", est),
-            ("alexcore, R = record noise, one core", fixed)]
+            ("alexcore, R = record noise, one core", fixed),
+            ("  the same, forward differences", differenced)]
     for label, (wall, cpu, f) in rows:
         r = f.result
         print(f"  {label:38s} {wall:7.1f} s wall ({cpu:6.1f} s CPU), {r.iterations} LM iterations, "
@@ -103,7 +107,7 @@ def main():
           f"{'stopped at max_nfev' if lsq.status == 0 else 'stopped: ' + lsq.message}")
     print(f"  (alexcore's simulations: its CPU time / the baseline's {cpu_per_sim:.3f} s CPU per simulation)")
 
-    estimates = {"alexcore R est": est[2], "alexcore R rec": fixed[2]}
+    estimates = {"alexcore R est": est[2], "alexcore R rec": fixed[2], "differences": differenced[2]}
     theta = {k: np.array([f.fitted_values[n] for n in names]) for k, f in estimates.items()}
     theta["scipy"] = lsq.x
     std = np.array([fixed[2].result.parameters[n].std for n in names])   # Cramér-Rao, R = record noise

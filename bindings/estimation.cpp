@@ -98,7 +98,16 @@ void bind_estimation(nb::module_& m) {
         MatrixX Y;
         s.simulate(theta, Y);
         return Y;
-      }, "theta"_a);
+      }, "theta"_a)
+      .def("sensitivities", [](OutputSimulator& s, const VectorX& theta) -> nb::object {
+        MatrixX Y;
+        std::vector<MatrixX> dY;
+        {
+          nb::gil_scoped_release release;
+          if (!s.sensitivities(theta, Y, dY)) return nb::none();
+        }
+        return nb::make_tuple(Y, dY);
+      }, "theta"_a, "(Y, [dY/dtheta_k]) from the model's own sensitivities, or None if it has none.");
   nb::class_<StateSpaceSimulator, OutputSimulator>(m, "StateSpaceSimulator",
                                                    "One record of a state-space model; theta = [p[free_parameters], x0[free_states]].")
       .def("__init__", [](StateSpaceSimulator* self, std::shared_ptr<StateSpaceSystem> system, const VectorX& t,

@@ -50,6 +50,15 @@ nb::dict trajectory_dict(const Trajectory& tr) {
   st["max_drift_m"] = tr.stats.max_drift_m;
   st["max_drift_rad"] = tr.stats.max_drift_rad;
   d["stats"] = st;
+  nb::list sens;
+  for (const TrajectorySensitivity& ds : tr.sensitivities) {
+    nb::dict e;
+    e["q"] = ds.q;
+    e["v"] = ds.v;
+    e["vdot"] = ds.vdot;
+    sens.append(e);
+  }
+  d["sensitivities"] = sens;
   return d;
 }
 }  // namespace
@@ -240,15 +249,20 @@ void bind_system(nb::module_& m) {
       .def_rw("newton_coefficient", &SimulationOptions::newton_coefficient);
 
   m.def("simulate_dae", [](const System& s, const VectorX& p, const InputTable& in, const VectorX& q0, const VectorX& v0,
-                           const VectorX& t_out, const SimulationOptions& opt, const VectorX& z0) {
+                           const VectorX& t_out, const SimulationOptions& opt, const VectorX& z0,
+                           const std::vector<int>& sensitivity_parameters) {
     Trajectory tr;
+    const SensitivityRequest req{sensitivity_parameters, {}};
     {
       nb::gil_scoped_release release;  // user constraints re-acquire it through nb::callable
-      tr = simulate(s, p, in, State{q0, v0, z0}, t_out, opt);
+      tr = simulate(s, p, in, State{q0, v0, z0}, t_out, opt, req.parameters.empty() ? nullptr : &req);
     }
     return trajectory_dict(tr);
   }, "system"_a, "params"_a, "inputs"_a, "q0"_a, "v0"_a, "t_out"_a, "options"_a = SimulationOptions(),
-     "z0"_a = VectorX(), "Integrates the DAE from (q0, v0, z0) (z0 empty: auxiliary states at rest) and samples at t_out.");
+     "z0"_a = VectorX(), "sensitivity_parameters"_a = std::vector<int>(),
+     "Integrates the DAE from (q0, v0, z0) (z0 empty: auxiliary states at rest) and samples at t_out; with "
+     "sensitivity_parameters (indices into params) also d(q, v, vdot)/d(param) ('sensitivities', one dict each; "
+     "(q0, v0, z0) taken as independent of the parameters).");
   m.def("consistent_state", [](const System& s, const VectorX& p, const InputTable& in, double t0, const VectorX& q0, const VectorX& v0) {
     const ConsistentState c = consistent_state(s, p, in, t0, q0, v0);
     nb::dict d;

@@ -51,3 +51,32 @@ def test_fit_errors_name_the_problem(simulated, tmp_path):
     ac.write_record(rec, tmp_path / "blind")
     with pytest.raises(ac.RecordError, match="psi_rel"):
         fit_records([tmp_path / "blind"], params=["Cnda"], progress=False)
+
+
+def test_fit_jacobian_from_idas_sensitivities_matches_differences(simulated, monkeypatch):
+    """The fit's Jacobian from IDAS sensitivities (system parameters, with
+    the trim's dependence) and sensor-model differences (an IMU bias) against
+    central differences of tightly integrated runs, noise-weighted."""
+    from alexcore import fitting
+    stem, _ = simulated
+    rec = ac.read_record(stem)
+    fl = fitting.Flight.build()
+    names, channels = ["Cnda", "Cnr", "imu_bias.gyro_z"], list(fitting.CONFIG["channels"])
+    theta = np.array([fl.parameters["Cnda"] * 1.1, fl.parameters["Cnr"] * 0.9, 0.002])
+    sim = fitting.record_simulator(fl, rec, names, channels, jacobian="sensitivities")
+    Y, dY = sim.sensitivities(theta)
+    assert fitting.record_simulator(fl, rec, names, channels, jacobian="differences").sensitivities(theta) is None
+    monkeypatch.setitem(fitting.CONFIG, "rtol", 1e-9)
+    ref = fitting.record_simulator(fl, rec, names, channels, jacobian="differences")
+    sigma = np.array([rec.noise_std[c] for c in channels])
+    assert np.nanmax(np.abs(Y - ref.simulate(theta)) / sigma) < 0.05   # the same outputs, to the integrator's error
+    for k, name in enumerate(names):
+        h = 1e-3 * max(abs(theta[k]), 1e-3)
+        tp, tm = theta.copy(), theta.copy()
+        tp[k] += h
+        tm[k] -= h
+        fd = (ref.simulate(tp) - ref.simulate(tm)) / (2 * h)
+        err = np.sqrt(np.nanmean(((dY[k] - fd) / sigma) ** 2)) / np.sqrt(np.nanmean((fd / sigma) ** 2))
+        assert err < 0.05, (name, err)
+    with pytest.raises(ValueError, match="jacobian"):
+        fitting.record_simulator(fl, rec, names, channels, jacobian="adjoint")

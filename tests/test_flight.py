@@ -229,3 +229,35 @@ def test_malformed_system_text_names_the_line_and_element():
     system.add_user_force("my_push", lambda *a: None)
     with pytest.raises(ac.ModelError, match="'my_push'.*Python callable"):
         ac.serialize_system(system)
+
+
+def test_idas_sensitivities_match_central_differences(nominal):
+    """Forward sensitivities of a turn entry against central differences of
+    tightly integrated runs (the root's velocity and rates, which the sensor
+    channels see); x0 held fixed, so only the dynamics' dependence is tested."""
+    fl = nominal
+    t = np.arange(0.0, 3.0, 0.02)
+    dl = np.where(t > 0.5, 0.1, 0.0)
+    x0 = fl.trim(0.0, 0.0)
+    p = fl.parameter_vector()
+    names = list(fl.system.parameter_names)
+    inputs = fl.input_table(t, dl, 0.0 * t)
+
+    def run(pv, sens=(), rtol=1e-6):
+        opt = ac._core.SimulationOptions()
+        opt.rtol = rtol
+        return ac._core.simulate_dae(fl.system, pv, inputs, x0.q, x0.v, t, opt, sensitivity_parameters=list(sens))
+
+    params = ["CYb", "Cnda", "k_ctrl"]
+    got = run(p, [names.index(n) for n in params])["sensitivities"]
+    for k, name in enumerate(params):
+        i = names.index(name)
+        h = 1e-2 * abs(p[i])
+        pp, pm = p.copy(), p.copy()
+        pp[i] += h
+        pm[i] -= h
+        fd = (run(pp, rtol=1e-10)["v"][:, :6] - run(pm, rtol=1e-10)["v"][:, :6]) / (2 * h)
+        err = np.abs(got[k]["v"][:, :6] - fd).max() / np.abs(fd).max()
+        assert np.abs(fd).max() > 0 and err < 0.02, (name, err)
+    with pytest.raises(ac.ModelError, match="sensitivity parameter index"):
+        run(p, [len(names)])

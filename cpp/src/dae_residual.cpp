@@ -30,6 +30,28 @@ DaeWorkspace::DaeWorkspace(const System& s, const VectorX& params, const InputTa
   rj.setZero(layout.size());
 }
 
+bool dae_sensitivity_residual(DaeWorkspace& ws, double t, const double* y, const double* yp,
+                              const std::vector<int>& parameters, const std::vector<double>& eps,
+                              const double* const* yS, const double* const* ypS, double* const* rS) {
+  const int N = ws.layout.size();
+  const Eigen::Map<const VectorX> y0(y, N), yp0(yp, N);
+  ws.r0.resize(N);
+  if (!dae_residual(ws, t, y, yp, ws.r0.data())) return false;
+  const VectorX& r0 = ws.r0;
+  for (size_t k = 0; k < parameters.size(); ++k) {
+    const int i = parameters[k];
+    const double e = eps[k], p_i = ws.p[i];
+    ws.yj = y0 + e * Eigen::Map<const VectorX>(yS[k], N);
+    ws.ypj = yp0 + e * Eigen::Map<const VectorX>(ypS[k], N);
+    ws.p[i] = p_i + e;
+    const bool ok = dae_residual(ws, t, ws.yj.data(), ws.ypj.data(), ws.rj.data());
+    ws.p[i] = p_i;
+    if (!ok) return false;
+    Eigen::Map<VectorX>(rS[k], N) = (ws.rj - r0) / e;
+  }
+  return true;
+}
+
 bool dae_residual(DaeWorkspace& ws, double t, const double* y, const double* yp, double* r) {
   const DaeLayout& L = ws.layout;
   const Model& model = ws.sys.model;

@@ -17,6 +17,8 @@ namespace {
 
 struct IdaRun {
   DaeWorkspace ws;
+  std::vector<int> sensitivity_parameters;
+  std::vector<double> sensitivity_steps;
   std::string last_error, callback_error;
   bool out_of_time = false;
   void* mem = nullptr;  // for the error weights and step size the Jacobian needs
@@ -34,6 +36,27 @@ int residual_fn(sunrealtype t, N_Vector y, N_Vector yp, N_Vector r, void* user) 
   try {
     return dae_residual(ws, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), N_VGetArrayPointer(r)) ? 0 : 1;
   } catch (const std::exception& e) {  // e.g. a user constraint callback failing
+    run->callback_error = e.what();
+    return -1;
+  }
+}
+
+int sensitivity_residual_fn(int ns, sunrealtype t, N_Vector y, N_Vector yp, N_Vector, N_Vector* yS, N_Vector* ypS,
+                            N_Vector* rS, void* user, N_Vector, N_Vector, N_Vector) {
+  auto* run = static_cast<IdaRun*>(user);
+  std::vector<const double*> s(ns), sp(ns);
+  std::vector<double*> out(ns);
+  for (int k = 0; k < ns; ++k) {
+    s[k] = N_VGetArrayPointer(yS[k]);
+    sp[k] = N_VGetArrayPointer(ypS[k]);
+    out[k] = N_VGetArrayPointer(rS[k]);
+  }
+  try {
+    const bool ok = dae_sensitivity_residual(run->ws, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
+                                             run->sensitivity_parameters, run->sensitivity_steps, s.data(), sp.data(),
+                                             out.data());
+    return ok ? 0 : 1;
+  } catch (const std::exception& e) {
     run->callback_error = e.what();
     return -1;
   }
@@ -63,11 +86,16 @@ void error_fn(int, const char* module, const char* function, char* msg, void* us
 struct Ida {
   SUNContext ctx = nullptr;
   N_Vector y = nullptr, yp = nullptr, atol = nullptr, id = nullptr, ewt = nullptr;
+  N_Vector *yS = nullptr, *ypS = nullptr, *atolS = nullptr;
+  int ns = 0;
   SUNMatrix A = nullptr;
   SUNLinearSolver LS = nullptr;
   void* mem = nullptr;
   ~Ida() {
     if (mem) IDAFree(&mem);
+    if (yS) N_VDestroyVectorArray(yS, ns);
+    if (ypS) N_VDestroyVectorArray(ypS, ns);
+    if (atolS) N_VDestroyVectorArray(atolS, ns);
     if (LS) SUNLinSolFree(LS);
     if (A) SUNMatDestroy(A);
     for (N_Vector v : {y, yp, atol, id, ewt})
@@ -102,10 +130,63 @@ std::string describe_failure(const System& sys, DaeWorkspace& ws, const VectorX&
   return out.str();
 }
 
+// y and y' of the DAE at t0: x0 made consistent, the multipliers that go with it.
+void initial_vectors(const System& sys, const DaeLayout& L, const VectorX& params, const InputTable& inputs,
+                     double t0, const State& x0, Eigen::Ref<VectorX> y, Eigen::Ref<VectorX> yp) {
+  const ConsistentState cs = consistent_state(sys, params, inputs, t0, x0.q, x0.v, x0.z);
+  y.setZero();
+  yp.setZero();
+  y.head(L.nq) = cs.q;
+  y.segment(L.iv(), L.nv) = cs.v;
+  y.segment(L.iz(), L.nz) = cs.z;
+  y.segment(L.ilambda(), L.nc) = cs.lambda;
+  tangent_apply(sys.model, cs.q, cs.v, yp.head(L.nq));
+  yp.segment(L.iv(), L.nv) = cs.vdot;
+  yp.segment(L.iz(), L.nz) = cs.zdot;
+}
+
+// Scale of a parameter (IDAS' pbar, and our difference steps).
+double parameter_scale(double p) { return p != 0.0 ? std::abs(p) : 1.0; }
+// The sensitivity residual's difference step, relative to the parameter's
+// scale: at 1e-7 the quotients drowned in round-off (the corrector failed at
+// the first input change); 1e-4 leaves a truncation error of ~1e-4 relative.
+constexpr double kSensitivityStep = 1e-4;
+constexpr double kSensitivityAtolFactor = 100.0;
+
+// Initial sensitivities: central differences of the consistent initial
+// vectors along (e_k, d x0 / d p_k). Cheap (no integration), and consistent
+// to the difference error (~1e-12) with the linearised constraints.
+void initial_sensitivities(const System& sys, const DaeLayout& L, const VectorX& params, const InputTable& inputs,
+                           double t0, const State& x0, const SensitivityRequest& req, Ida& ida) {
+  const int N = L.size();
+  VectorX yplus(N), ypplus(N), yminus(N), ypminus(N);
+  for (int k = 0; k < ida.ns; ++k) {
+    const int i = req.parameters[k];
+    const double h = 1e-6 * parameter_scale(params[i]);
+    auto at = [&](double s, VectorX& y, VectorX& yp) {
+      VectorX p = params;
+      p[i] += s;
+      State x = x0;
+      if (!req.initial.empty()) {
+        const State& d = req.initial[k];
+        if (d.q.size()) x.q += s * d.q;
+        if (d.v.size()) x.v += s * d.v;
+        if (d.z.size() && x.z.size()) x.z += s * d.z;
+      }
+      initial_vectors(sys, L, p, inputs, t0, x, y, yp);
+    };
+    at(h, yplus, ypplus);
+    at(-h, yminus, ypminus);
+    Eigen::Map<VectorX>(N_VGetArrayPointer(ida.yS[k]), N) = (yplus - yminus) / (2.0 * h);
+    Eigen::Map<VectorX>(N_VGetArrayPointer(ida.ypS[k]), N) = (ypplus - ypminus) / (2.0 * h);
+  }
+}
+
 }  // namespace
 
 Trajectory simulate(const System& sys, const VectorX& params, const InputTable& inputs,
-                    const State& x0, const VectorX& t_out, const SimulationOptions& opt) {
+                    const State& x0, const VectorX& t_out, const SimulationOptions& opt,
+                    const SensitivityRequest* sensitivity) {
   const auto wall0 = std::chrono::steady_clock::now();
   inputs.check();
   if (t_out.size() < 1) throw ModelError("simulate: no output times");
@@ -113,7 +194,6 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
     if (!(t_out[k] > t_out[k - 1])) throw ModelError("simulate: output times must be strictly increasing");
   if (!(opt.rtol > 0) || !(opt.atol_q > 0) || !(opt.atol_v > 0)) throw ModelError("simulate: tolerances must be positive");
 
-  const ConsistentState cs = consistent_state(sys, params, inputs, t_out[0], x0.q, x0.v, x0.z);
   IdaRun run(sys, params, inputs);
   DaeWorkspace& ws = run.ws;
   const DaeLayout& L = ws.layout;
@@ -132,15 +212,7 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
   ida.ewt = N_VNew_Serial(N, ida.ctx);
   Eigen::Map<VectorX> y(N_VGetArrayPointer(ida.y), N), yp(N_VGetArrayPointer(ida.yp), N);
   Eigen::Map<VectorX> atol(N_VGetArrayPointer(ida.atol), N), id(N_VGetArrayPointer(ida.id), N);
-  y.setZero();
-  yp.setZero();
-  y.head(L.nq) = cs.q;
-  y.segment(L.iv(), L.nv) = cs.v;
-  y.segment(L.iz(), L.nz) = cs.z;
-  y.segment(L.ilambda(), L.nc) = cs.lambda;
-  tangent_apply(sys.model, cs.q, cs.v, yp.head(L.nq));
-  yp.segment(L.iv(), L.nv) = cs.vdot;
-  yp.segment(L.iz(), L.nz) = cs.zdot;
+  initial_vectors(sys, L, params, inputs, t_out[0], x0, y, yp);
   atol.head(L.nq).setConstant(opt.atol_q);
   atol.segment(L.iv(), L.nv).setConstant(opt.atol_v);
   atol.segment(L.iz(), L.nz).setConstant(opt.atol_q);
@@ -191,6 +263,41 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
                                                    : std::clamp(1e-9 / opt.rtol, 0.01, 0.33);
   check_flag(IDASetNonlinConvCoef(ida.mem, newton), "IDASetNonlinConvCoef");
 
+  std::vector<int> plist;
+  std::vector<double> pbar;
+  if (sensitivity) {
+    const SensitivityRequest& req = *sensitivity;
+    for (int i : req.parameters)
+      if (i < 0 || i >= params.size()) throw ModelError("simulate: sensitivity parameter index out of range");
+    if (!req.initial.empty() && req.initial.size() != req.parameters.size())
+      throw ModelError("simulate: one initial sensitivity per parameter expected");
+    ida.ns = static_cast<int>(req.parameters.size());
+  }
+  if (ida.ns > 0) {
+    const SensitivityRequest& req = *sensitivity;
+    ida.yS = N_VCloneVectorArray(ida.ns, ida.y);
+    ida.ypS = N_VCloneVectorArray(ida.ns, ida.y);
+    initial_sensitivities(sys, L, params, inputs, t_out[0], x0, req, ida);
+    plist = req.parameters;
+    run.sensitivity_parameters = req.parameters;
+    for (int i : plist) {
+      pbar.push_back(parameter_scale(params[i]));
+      run.sensitivity_steps.push_back(kSensitivityStep * pbar.back());
+    }
+    check_flag(IDASensInit(ida.mem, ida.ns, IDA_STAGGERED, sensitivity_residual_fn, ida.yS, ida.ypS), "IDASensInit");
+    check_flag(IDASetSensParams(ida.mem, nullptr, pbar.data(), plist.data()), "IDASetSensParams");
+    // The sensitivities' absolute tolerances (which only steer their
+    // corrector: they are out of the error test) are the states' scaled by
+    // the parameter, and 100 times looser: with the states' own (IDAS' "EE"
+    // tolerances) the corrector's target lay below the round-off of the
+    // difference quotients and IDAS failed at hmin (ALEX, card A, t = 7.5 s).
+    ida.atolS = N_VCloneVectorArray(ida.ns, ida.y);
+    for (int k = 0; k < ida.ns; ++k) N_VScale(kSensitivityAtolFactor / pbar[k], ida.atol, ida.atolS[k]);
+    check_flag(IDASensSVtolerances(ida.mem, opt.rtol, ida.atolS), "IDASensSVtolerances");
+    check_flag(IDASetSensErrCon(ida.mem, SUNFALSE), "IDASetSensErrCon");
+    check_flag(IDASetSensMaxNonlinIters(ida.mem, 8), "IDASetSensMaxNonlinIters");
+  }
+
   Trajectory tr;
   const int n_out = static_cast<int>(t_out.size());
   tr.t = t_out;
@@ -201,7 +308,27 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
   tr.lambda.resize(n_out, L.nc);
   Data data(sys.model);
   VectorX g;
+  tr.sensitivities.resize(ida.ns);
+  for (TrajectorySensitivity& d : tr.sensitivities) {
+    d.q.resize(n_out, L.nq);
+    d.v.resize(n_out, L.nv);
+    d.vdot.resize(n_out, L.nv);
+  }
+  auto record_sensitivities = [&](int k) {
+    if (k > 0) {
+      sunrealtype tret = 0.0;
+      check_flag(IDAGetSens(ida.mem, &tret, ida.yS), "IDAGetSens");
+      check_flag(IDAGetSensDky(ida.mem, t_out[k], 1, ida.ypS), "IDAGetSensDky");
+    }
+    for (int s = 0; s < ida.ns; ++s) {
+      const Eigen::Map<const VectorX> ys(N_VGetArrayPointer(ida.yS[s]), N), yps(N_VGetArrayPointer(ida.ypS[s]), N);
+      tr.sensitivities[s].q.row(k) = ys.head(L.nq).transpose();
+      tr.sensitivities[s].v.row(k) = ys.segment(L.iv(), L.nv).transpose();
+      tr.sensitivities[s].vdot.row(k) = yps.segment(L.iv(), L.nv).transpose();
+    }
+  };
   auto record = [&](int k) {
+    if (ida.ns > 0) record_sensitivities(k);
     tr.q.row(k) = y.head(L.nq).transpose();
     tr.v.row(k) = y.segment(L.iv(), L.nv).transpose();
     tr.vdot.row(k) = yp.segment(L.iv(), L.nv).transpose();

@@ -86,7 +86,8 @@ def _parameter_names(flight: Flight, params) -> list[str]:
 
 
 def record_simulator(flight: Flight, record: Record, fitted: list[str], channels: list[str], effects=(),
-                     params: dict | None = None, retrim: bool = True) -> _core.FlightOutputSimulator:
+                     params: dict | None = None, retrim: bool = True,
+                     jacobian: str | None = None, threads: int = 1) -> _core.FlightOutputSimulator:
     """The C++ simulator of one record: its inputs, initial heading and camera."""
     require_channels(record, ["delta_l", "delta_r", "psi"] + channels)
     t = record.t - record.t[0]
@@ -99,11 +100,15 @@ def record_simulator(flight: Flight, record: Record, fitted: list[str], channels
                                                            if e["name"] in MEASUREMENT_EFFECTS])
     opt = _core.SimulationOptions()
     opt.rtol = CONFIG["rtol"]
+    jacobian = jacobian or CONFIG["jacobian"]
+    if jacobian not in ("differences", "sensitivities"):
+        raise ValueError(f"jacobian must be 'differences' or 'sensitivities', not {jacobian!r}")
     names = list(flight.system.parameter_names)
     return _core.FlightOutputSimulator(
         flight.system, flight.parameter_vector(params), [names.index(n) for n in fitted if n not in SENSOR_PARAMETERS],
         flight.input_table(t, dl, dr), trim.q, trim.v, retrim, t, cfg,
-        [SENSOR_CHANNELS.index(c) for c in channels], opt, [n for n in fitted if n in SENSOR_PARAMETERS])
+        [SENSOR_CHANNELS.index(c) for c in channels], opt, [n for n in fitted if n in SENSOR_PARAMETERS],
+        idas_sensitivities=jacobian == "sensitivities", sensitivity_threads=threads)
 
 
 def _progress(info):
@@ -157,12 +162,13 @@ def holdout_statistics(flight: Flight, records, fitted: dict, channels: list[str
 
 def fit_records(records, params="lateral", channels=None, effects=(), holdout=(), bounds=None,
                 start: dict | None = None, max_iterations: int | None = None, progress=True,
-                noise: str = "estimate", n_threads: int | None = None) -> FlightFit:
+                noise: str = "estimate", n_threads: int | None = None, jacobian: str | None = None) -> FlightFit:
     """Output-error fit of the named parameters (or groups: "lateral",
     "longitudinal") to one or several records at once (shared parameters).
     effects: effect specs (as parse_effects) switched on in the model; their
     parameters can be fitted by their names "effect.param".
-    n_threads: finite-difference threads (None: the estimator's default, 2)."""
+    n_threads: threads for the Jacobian, sensitivity runs or difference columns (None: 2).
+    jacobian: "sensitivities" (IDAS) or "differences" (None: data/fitting.toml)."""
     effects = effect_dicts(effects)
     flight = Flight.build(effects=[e for e in effects if e["name"] not in MEASUREMENT_EFFECTS],
                           params={k: v for k, v in (start or {}).items() if k not in SENSOR_PARAMETERS})
@@ -172,7 +178,8 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     stacked = _core.StackedSimulator(len(fitted))
     keep = []
     for rec in recs:
-        sim = record_simulator(flight, rec, fitted, channels, effects)
+        sim = record_simulator(flight, rec, fitted, channels, effects, jacobian=jacobian,
+                               threads=2 if n_threads is None else int(n_threads))
         keep.append(sim)
         stacked.add_record(sim, list(range(len(fitted))))
     Y = np.vstack([np.column_stack([rec.channel(c) for c in channels]) for rec in recs])

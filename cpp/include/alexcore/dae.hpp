@@ -15,6 +15,7 @@
 
 #include <chrono>
 #include <string>
+#include <vector>
 
 #include "alexcore/system.hpp"
 
@@ -37,6 +38,11 @@ struct SimulationStats {
   double max_drift_rad = 0.0;  // worst orientation-constraint violation [rad]
 };
 
+// d(trajectory)/d(one parameter), sampled like the trajectory.
+struct TrajectorySensitivity {
+  MatrixX q, v, vdot;
+};
+
 struct Trajectory {
   VectorX t;
   MatrixX q;       // N x nq
@@ -45,6 +51,7 @@ struct Trajectory {
   MatrixX z;       // N x nz auxiliary states
   MatrixX lambda;  // N x nc (constraint forces, in the units of the rows)
   SimulationStats stats;
+  std::vector<TrajectorySensitivity> sensitivities;  // one per requested parameter (SensitivityRequest)
 };
 
 struct State {
@@ -68,13 +75,14 @@ struct DaeLayout {
 struct DaeWorkspace {
   DaeWorkspace(const System& sys, const VectorX& params, const InputTable& inputs);
   const System& sys;
-  const VectorX& p;
+  VectorX p;  // a copy: the sensitivity residual moves single entries
   const InputTable& inputs;
   DaeLayout layout;
   Data data;
   std::vector<Force> fext;
   VectorX tau_f, u, g, q, v, qd, vd, w, zdot;
   VectorX yj, ypj, rj;  // the Jacobian's perturbed arguments and residual
+  VectorX r0;           // the sensitivity residual's unperturbed residual
   MatrixX G;
   long evals = 0;
   std::chrono::steady_clock::time_point deadline;
@@ -83,6 +91,19 @@ struct DaeWorkspace {
 
 // F(t, y, y') for IDA; returns false if it is not finite (IDA then cuts the step).
 bool dae_residual(DaeWorkspace& ws, double t, const double* y, const double* yp, double* r);
+
+// Residuals of the forward sensitivity equations (IDAS' resS), one per
+// requested parameter: directional difference quotients of F along
+// (s_k, s'_k, e_k) with a small fixed step eps[k] per parameter, so that
+// they are linear in the sensitivities to the difference error, from F
+// evaluated here at (y, y'): the residual IDAS hands over is the last Newton
+// iterate's, not the converged one's, which the small step cannot tolerate.
+// With IDAS' own quotients (step sqrt(rtol)) the sensitivities of ALEX were
+// wrong by up to 100 % and the corrector failed (docs/estimation.md).
+bool dae_sensitivity_residual(DaeWorkspace& ws, double t, const double* y, const double* yp,
+                              const std::vector<int>& parameters, const std::vector<double>& eps,
+                              const double* const* yS, const double* const* ypS, double* const* rS);
+
 
 // The iteration matrix dF/dy + cj dF/dy' for IDA (N x N, column-major into J):
 // difference quotients with IDA's increments (h the step, ewt the error
@@ -104,8 +125,23 @@ struct ConsistentState {
 ConsistentState consistent_state(const System& sys, const VectorX& params, const InputTable& inputs,
                                  double t0, const VectorX& q0, const VectorX& v0, const VectorX& z0 = VectorX());
 
-// Integrates from x0 at t_out[0] and reports the state at every t_out.
+// Forward sensitivities of the trajectory with respect to some parameters:
+// IDAS' staggered corrector on the sensitivity equations, their residuals by
+// IDAS' difference quotients (y, y' and p moved together), sensitivities
+// kept out of the error test (the step sequence is the nominal run's).
+// docs/estimation.md has the measurements behind these choices.
+struct SensitivityRequest {
+  std::vector<int> parameters;  // indices into params
+  // d x0 / d params[k] per requested parameter when x0 depends on the
+  // parameters (a trim); empty: it does not. q in its coordinates (a
+  // quaternion's four numbers), z may be empty (at rest for the commands).
+  std::vector<State> initial;
+};
+
+// Integrates from x0 at t_out[0] and reports the state at every t_out; with
+// a request also the state's sensitivities (Trajectory::sensitivities).
 Trajectory simulate(const System& sys, const VectorX& params, const InputTable& inputs,
-                    const State& x0, const VectorX& t_out, const SimulationOptions& opt = {});
+                    const State& x0, const VectorX& t_out, const SimulationOptions& opt = {},
+                    const SensitivityRequest* sensitivity = nullptr);
 
 }  // namespace alexcore

@@ -33,6 +33,10 @@ struct FlightRecordSetup {
   std::vector<int> channels;    // indices into sensor_channel_names()
   SimulationOptions options;
   std::vector<SensorParameter> sensor_parameters;  // theta entries after the fitted system parameters
+  // The Jacobian from IDAS forward sensitivities (sensitivities() below)
+  // instead of the estimator's finite differences (docs/estimation.md).
+  bool idas_sensitivities = false;
+  int sensitivity_threads = 1;  // the fitted system parameters dealt out over this many IDAS runs
 };
 
 class FlightOutputSimulator : public OutputSimulator {
@@ -42,11 +46,19 @@ class FlightOutputSimulator : public OutputSimulator {
   int n_samples() const override { return static_cast<int>(s_.t_out.size()); }
   int n_outputs() const override { return static_cast<int>(s_.channels.size()); }
   void simulate(const VectorX& theta, MatrixX& Y) override;
+  // With idas_sensitivities: dY/dtheta from IDAS forward sensitivities of the
+  // trajectory (the trim's dependence on theta by central differences),
+  // carried through the sensor model by directional differences; sensor
+  // parameters by differences of the sensor model alone. Returns false
+  // (the estimator then differences) when off or when the run fails.
+  bool sensitivities(const VectorX& theta, MatrixX& Y, std::vector<MatrixX>& dY) override;
   std::unique_ptr<OutputSimulator> clone() const override;
   // The trajectory of the last simulate (for reports and plots).
   const Trajectory& last_trajectory() const { return last_; }
   // Initial state for theta: the trim (if retrim) or x0.
   State initial_state(const VectorX& p) const;
+  // d initial_state / d p[i] (central differences of the trim; empty without retrim).
+  State initial_state_sensitivity(const VectorX& p, int i) const;
 
  private:
   FlightRecordSetup s_;
