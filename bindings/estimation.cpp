@@ -130,6 +130,7 @@ void bind_estimation(nb::module_& m) {
       .def_rw("max_outer_iterations", &EstimatorOptions::max_outer_iterations)
       .def_rw("max_iterations", &EstimatorOptions::max_iterations)
       .def_rw("tolerance", &EstimatorOptions::tolerance)
+      .def_rw("decrement_tolerance", &EstimatorOptions::decrement_tolerance)
       .def_rw("lower", &EstimatorOptions::lower)
       .def_rw("upper", &EstimatorOptions::upper)
       .def_rw("parameter_names", &EstimatorOptions::parameter_names)
@@ -168,6 +169,7 @@ void bind_estimation(nb::module_& m) {
       .def_ro("cost", &IterationInfo::cost)
       .def_ro("step_norm", &IterationInfo::step_norm)
       .def_ro("step_accepted", &IterationInfo::step_accepted)
+      .def_ro("decrement", &IterationInfo::decrement)
       .def_ro("theta", &IterationInfo::theta);
   nb::class_<ChannelStatistics>(m, "ChannelStatistics")
       .def_ro("n", &ChannelStatistics::n)

@@ -66,6 +66,7 @@ def test_verdict_names_the_true_effect(pair, no_truth):
     cands = report["candidates"]
     assert {c["effect"] for c in cands} == set(CANDIDATES)
     for c in cands:
+        assert c["holdout_cost"] is not None, (c["effect"], c.get("error"))
         assert abs(c["shrink"] - (1 - c["holdout_cost"] / report["baseline"]["holdout_cost"])) < 1e-12
     if expected:
         top = cands[0]

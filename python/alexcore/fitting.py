@@ -112,7 +112,8 @@ def record_simulator(flight: Flight, record: Record, fitted: list[str], channels
 
 
 def _progress(info):
-    print(f"[fit] iteration {info.iteration:3d}  noise update {info.outer:2d}  cost {info.cost:.8g}"
+    dec = "" if math.isnan(info.decrement) else f"  Gauss-Newton decrement {info.decrement:.3g}"
+    print(f"[fit] iteration {info.iteration:3d}  noise update {info.outer:2d}  cost {info.cost:.8g}{dec}"
           f"{'' if info.step_accepted else '  (step rejected)'}", file=sys.stderr, flush=True)
 
 
@@ -192,6 +193,7 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     opts.max_iterations = int(max_iterations or CONFIG["max_iterations"])
     opts.max_outer_iterations = int(CONFIG["max_noise_updates"])
     opts.tolerance = float(CONFIG["tolerance"])
+    opts.decrement_tolerance = float(CONFIG["decrement_tolerance"])
     opts.fd_step = float(CONFIG["fd_step"])
     if n_threads is not None:
         opts.n_threads = int(n_threads)

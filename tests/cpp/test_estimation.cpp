@@ -230,3 +230,27 @@ TEST(OutputError, UsesTheSimulatorsOwnSensitivities) {
   EXPECT_NEAR(r.theta[0], 2.0, 4.0 * r.cramer_rao.std[0]);
   EXPECT_NEAR(r.theta[1], 0.7, 4.0 * r.cramer_rao.std[1]);
 }
+
+TEST(OutputError, GaussNewtonDecrementEndsTheRunWithoutMovingTheEstimate) {
+  const StateSpaceRecord rec = doublet(0.05);
+  const MatrixX Y = measure(rec, 11);
+  const VectorX theta0 = 1.3 * kTrue;
+  EstimationResult results[2];
+  for (int k = 0; k < 2; ++k) {
+    StateSpaceSimulator sim(std::make_shared<ShortPeriod>(), rec, theta0, VectorX::Zero(2), {0, 1, 2, 3}, {});
+    OutputErrorOptions o;
+    o.R = kNoise.cwiseAbs2();
+    o.estimate_R = false;
+    o.tolerance = 1e-12;  // the plain run goes on to the parameter tolerance
+    o.decrement_tolerance = k == 0 ? 0.0 : 0.05;
+    results[k] = estimate_output_error(sim, Y, theta0, o);
+    ASSERT_TRUE(results[k].converged) << results[k].message;
+  }
+  const EstimationResult &plain = results[0], &dec = results[1];
+  EXPECT_LE(dec.iterations, plain.iterations);
+  EXPECT_TRUE(std::isnan(plain.history.back().decrement));
+  EXPECT_LT(dec.history.back().decrement, 0.05);
+  EXPECT_GT(dec.history.front().decrement, 1.0);  // far from the optimum at the start
+  for (int i = 0; i < 4; ++i)
+    EXPECT_LT(std::abs(dec.theta[i] - plain.theta[i]), 0.3 * plain.cramer_rao.std[i]) << "parameter " << i;
+}

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <sstream>
@@ -13,6 +14,12 @@ namespace {
 std::string parameter_name(const EstimatorOptions& o, int i) {
   if (static_cast<int>(o.parameter_names.size()) > i) return o.parameter_names[i];
   return "theta[" + std::to_string(i) + "]";
+}
+
+// On a bound, with the gradient g of 1/2|r|^2 pushing it outwards.
+bool pushed_out(const EstimatorOptions& o, const VectorX& theta, const VectorX& g, int i) {
+  return (o.lower.size() && theta[i] <= o.lower[i] && g[i] > 0.0) ||
+         (o.upper.size() && theta[i] >= o.upper[i] && g[i] < 0.0);
 }
 
 // The whole residual vector as one Ceres cost function; Jacobian from the
@@ -107,10 +114,11 @@ class ModelCost final : public ceres::CostFunction {
 
 class ProgressRelay final : public ceres::IterationCallback {
  public:
-  ProgressRelay(const ModelCost& cost, const VectorX& theta, double offset, int outer, double tolerance,
-                const ProgressCallback& progress, EstimationResult& result)
-      : cost_(cost), theta_(theta), offset_(offset), outer_(outer), tolerance_(tolerance), progress_(progress),
-        result_(result) {}
+  ProgressRelay(const ModelCost& cost, const VectorX& theta, double offset, int outer, const EstimatorOptions& options,
+                const std::vector<int>& held, int n_held, const ProgressCallback& progress, EstimationResult& result)
+      : cost_(cost), theta_(theta), offset_(offset), outer_(outer), tolerance_(0.1 * options.tolerance),
+        decrement_tolerance_(options.decrement_tolerance), options_(options), held_(held), n_held_(n_held),
+        progress_(progress), result_(result) {}
 
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
     if (cost_.error) return ceres::SOLVER_ABORT;
@@ -122,6 +130,7 @@ class ProgressRelay final : public ceres::IterationCallback {
     info.step_norm = s.step_norm;
     info.step_accepted = s.step_is_successful;
     info.theta = theta_;
+    if (decrement_tolerance_ > 0.0 && (s.iteration == 0 || s.step_is_successful)) info.decrement = decrement();
     result_.history.push_back(info);
     if (progress_) {
       try {
@@ -136,16 +145,51 @@ class ProgressRelay final : public ceres::IterationCallback {
     if (s.iteration > 0 && s.step_is_successful &&
         std::abs(s.cost_change) <= tolerance_ * std::max(1.0, std::abs(info.cost)))
       return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    // Or when no step can gain more than the decrement tolerance: once the cost's own
+    // noise exceeds what is left to gain, LM only tries ever shorter steps that the
+    // noise rejects (a diagnosis refit: 15 of 20 iterations).
+    if (info.decrement < decrement_tolerance_ || newly_pinned_) return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
     return ceres::SOLVER_CONTINUE;
   }
   std::exception_ptr error;
 
  private:
+  // 1/2 |P r|^2, P the projection onto the free columns of J: neither held nor
+  // pushed against their bound (a parameter that reached its bound during this run).
+  double decrement() const {
+    VectorX r;
+    MatrixX J;
+    try {
+      if (!cost_.jacobian(theta_, r, J)) return NAN;
+    } catch (...) {  // kept for the caller, as Evaluate does
+      cost_.error = std::current_exception();
+      return NAN;
+    }
+    const VectorX g = J.transpose() * r;
+    std::vector<int> free;
+    for (int i = 0; i < J.cols(); ++i) {
+      if (std::find(held_.begin(), held_.end(), i) != held_.end()) continue;
+      if (!pushed_out(options_, theta_, g, i)) free.push_back(i);
+      // Pinned during this run: end it, so that the next one holds the parameter
+      // (Ceres' projected steps at the bound were rejected five times in a row).
+      else if (i < n_held_) newly_pinned_ = true;
+    }
+    if (free.empty()) return 0.0;
+    const MatrixX Jf = J(Eigen::all, free);
+    const VectorX x = Jf.colPivHouseholderQr().solve(r);
+    return 0.5 * (Jf * x).squaredNorm();
+  }
+
   const ModelCost& cost_;
   const VectorX& theta_;
   double offset_;
   int outer_;
   double tolerance_;
+  double decrement_tolerance_;
+  const EstimatorOptions& options_;
+  const std::vector<int>& held_;
+  int n_held_;                  // parameters that may be held (active_bounds)
+  mutable bool newly_pinned_ = false;
   const ProgressCallback& progress_;
   EstimationResult& result_;
 };
@@ -162,11 +206,8 @@ std::vector<int> active_bounds(const ModelCost& cost, const VectorX& theta, cons
   MatrixX J;
   if (!cost.jacobian(theta, r, J)) return active;
   const VectorX g = J.transpose() * r;
-  for (int i = 0; i < n_held; ++i) {
-    const bool at_lower = o.lower.size() && theta[i] <= o.lower[i] && g[i] > 0.0;
-    const bool at_upper = o.upper.size() && theta[i] >= o.upper[i] && g[i] < 0.0;
-    if (at_lower || at_upper) active.push_back(i);
-  }
+  for (int i = 0; i < n_held; ++i)
+    if (pushed_out(o, theta, g, i)) active.push_back(i);
   return active;
 }
 
@@ -234,7 +275,8 @@ EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& t
       break;
     }
     if (!held.empty()) problem.SetManifold(theta.data(), new ceres::SubsetManifold(n, held));
-    ProgressRelay relay(cost, theta, model.cost_offset(), outer, 0.1 * options.tolerance, progress, result);
+    ProgressRelay relay(cost, theta, model.cost_offset(), outer, options, held, model.n_information_parameters(),
+                        progress, result);
     ceres::Solver::Options so;
     so.minimizer_type = ceres::TRUST_REGION;
     so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;

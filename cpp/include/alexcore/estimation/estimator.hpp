@@ -4,6 +4,7 @@
 // then a noise-covariance update, until the negative log-likelihood settles.
 #pragma once
 
+#include <cmath>
 #include <functional>
 #include <string>
 #include <vector>
@@ -19,6 +20,13 @@ struct EstimatorOptions {
   int max_outer_iterations = 25;  // noise-covariance updates
   int max_iterations = 10;        // Levenberg-Marquardt iterations between two updates
   double tolerance = 1e-6;        // relative change of the negative log-likelihood
+  // Also converged when the Gauss-Newton decrement (the decrease of the
+  // negative log-likelihood that the full Gauss-Newton step predicts) falls
+  // below this, in likelihood units; 0: off. For models whose cost carries
+  // simulation noise above tolerance * |L| (the flight fits). With it on, a
+  // run also ends when a parameter reaches a bound that the gradient pushes
+  // it against, so that the next run holds it.
+  double decrement_tolerance = 0.0;
   VectorX lower, upper;           // bounds on theta; empty = unbounded
   std::vector<std::string> parameter_names;  // for messages and warnings; optional
   std::vector<std::string> output_names;     // likewise, per output channel
@@ -38,6 +46,7 @@ struct IterationInfo {
   double cost = 0.0;   // negative log-likelihood at the current noise covariances
   double step_norm = 0.0;
   bool step_accepted = true;
+  double decrement = NAN;  // Gauss-Newton decrement when decrement_tolerance is on (after accepted steps)
   VectorX theta;
 };
 using ProgressCallback = std::function<void(const IterationInfo&)>;
