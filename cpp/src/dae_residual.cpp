@@ -28,6 +28,7 @@ DaeWorkspace::DaeWorkspace(const System& s, const VectorX& params, const InputTa
   yj.setZero(layout.size());
   ypj.setZero(layout.size());
   rj.setZero(layout.size());
+  r0.setZero(layout.size());
 }
 
 bool dae_sensitivity_residual(DaeWorkspace& ws, double t, const double* y, const double* yp,
@@ -35,7 +36,6 @@ bool dae_sensitivity_residual(DaeWorkspace& ws, double t, const double* y, const
                               const double* const* yS, const double* const* ypS, double* const* rS) {
   const int N = ws.layout.size();
   const Eigen::Map<const VectorX> y0(y, N), yp0(yp, N);
-  ws.r0.resize(N);
   if (!dae_residual(ws, t, y, yp, ws.r0.data())) return false;
   const VectorX& r0 = ws.r0;
   for (size_t k = 0; k < parameters.size(); ++k) {

@@ -5,8 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <exception>
-#include <thread>
+
+#include "alexcore/parallel.hpp"
 
 namespace alexcore {
 
@@ -97,7 +97,6 @@ VectorX system_parameters(const FlightRecordSetup& s, const VectorX& theta) {
   for (size_t k = 0; k < s.fitted.size(); ++k) p[s.fitted[k]] = theta[static_cast<int>(k)];
   return p;
 }
-double scale_of(double x) { return x != 0.0 ? std::abs(x) : 1.0; }
 // (a - b) / h per entry; angles that wrapped between a and b unwrapped.
 MatrixX quotient(const MatrixX& a, const MatrixX& b, double h) {
   return (a - b).unaryExpr([](double d) { return std::abs(d) > M_PI ? std::remainder(d, 2.0 * M_PI) : d; }) / h;
@@ -116,15 +115,19 @@ void FlightOutputSimulator::simulate(const VectorX& theta, MatrixX& Y) {
     have_last_ = true;
   }
   const SensorConfig cfg = with_sensor_parameters(s_.sensors, s_.sensor_parameters, theta.data() + ns);
-  const MatrixX all = measure_trajectory(s_.system->model, cfg, last_.q, last_.v, last_.vdot);
-  Y.resize(n_samples(), n_outputs());
-  for (int c = 0; c < n_outputs(); ++c) Y.col(c) = all.col(s_.channels[c]);
+  Y = select_channels(measure_trajectory(s_.system->model, cfg, last_.q, last_.v, last_.vdot));
+}
+
+MatrixX FlightOutputSimulator::select_channels(const MatrixX& all) const {
+  MatrixX out(n_samples(), n_outputs());
+  for (int c = 0; c < n_outputs(); ++c) out.col(c) = all.col(s_.channels[c]);
+  return out;
 }
 
 State FlightOutputSimulator::initial_state_sensitivity(const VectorX& p, int i) const {
   if (!s_.retrim) return State{};
   // The trim converges to 1e-8: a step of 1e-4 keeps its noise at ~1e-4 of the derivative.
-  const double h = 1e-4 * scale_of(p[i]);
+  const double h = 1e-4 * parameter_scale(p[i]);
   VectorX pp = p, pm = p;
   pp[i] += h;
   pm[i] -= h;
@@ -139,19 +142,14 @@ bool FlightOutputSimulator::sensitivities(const VectorX& theta, MatrixX& Y, std:
   const VectorX p = system_parameters(s_, theta);
   const Model& m = s_.system->model;
   const SensorConfig cfg = with_sensor_parameters(s_.sensors, s_.sensor_parameters, theta.data() + ns);
-  auto pick = [&](const MatrixX& full) {
-    MatrixX out(n_samples(), n_outputs());
-    for (int c = 0; c < n_outputs(); ++c) out.col(c) = full.col(s_.channels[c]);
-    return out;
-  };
   dY.assign(n_parameters(), MatrixX());
 
   // The system parameters dealt out over the threads, one IDAS run each.
   const int nt = std::max(1, std::min(s_.sensitivity_threads, ns));
   std::vector<Trajectory> runs(nt);
+  std::vector<MatrixX> measured(nt);  // all channels of each run
   std::vector<char> failed(nt, 0);
-  std::vector<std::exception_ptr> errors(nt);
-  auto work = [&](int g) {
+  parallel_for(nt, [&](int g) {
     try {
       SensitivityRequest req;
       std::vector<int> ks;
@@ -162,26 +160,18 @@ bool FlightOutputSimulator::sensitivities(const VectorX& theta, MatrixX& Y, std:
       }
       runs[g] = alexcore::simulate(*s_.system, p, s_.inputs, initial_state(p), s_.t_out, s_.options, &req);
       const Trajectory& tr = runs[g];
-      const MatrixX base = measure_trajectory(m, cfg, tr.q, tr.v, tr.vdot);
+      measured[g] = measure_trajectory(m, cfg, tr.q, tr.v, tr.vdot);
       for (size_t j = 0; j < ks.size(); ++j) {
         // The sensor model is smooth and cheap: one directional difference along the state's sensitivity.
         const TrajectorySensitivity& d = tr.sensitivities[j];
-        const double h = 1e-6 * scale_of(p[s_.fitted[ks[j]]]);
-        dY[ks[j]] = pick(quotient(measure_trajectory(m, cfg, tr.q + h * d.q, tr.v + h * d.v, tr.vdot + h * d.vdot),
-                                  base, h));
+        const double h = 1e-6 * parameter_scale(p[s_.fitted[ks[j]]]);
+        dY[ks[j]] = select_channels(
+            quotient(measure_trajectory(m, cfg, tr.q + h * d.q, tr.v + h * d.v, tr.vdot + h * d.vdot), measured[g], h));
       }
     } catch (const SimulationError&) {
       failed[g] = 1;  // the sensitivity corrector failed where the plain run may not: the estimator differences instead
-    } catch (...) {
-      errors[g] = std::current_exception();
     }
-  };
-  std::vector<std::thread> threads;
-  for (int g = 1; g < nt; ++g) threads.emplace_back(work, g);
-  work(0);
-  for (auto& t : threads) t.join();
-  for (auto& e : errors)
-    if (e) std::rethrow_exception(e);
+  });
   have_last_ = false;
   if (std::any_of(failed.begin(), failed.end(), [](char f) { return f != 0; })) return false;
   last_ = std::move(runs[0]);
@@ -189,14 +179,14 @@ bool FlightOutputSimulator::sensitivities(const VectorX& theta, MatrixX& Y, std:
   last_system_theta_ = theta.head(ns);
   have_last_ = true;
 
-  const MatrixX all = measure_trajectory(m, cfg, last_.q, last_.v, last_.vdot);
-  Y = pick(all);
+  const MatrixX& all = measured[0];
+  Y = select_channels(all);
   for (size_t k = 0; k < s_.sensor_parameters.size(); ++k) {
     VectorX x = theta.tail(theta.size() - ns);
-    const double h = 1e-6 * scale_of(x[static_cast<int>(k)]);
+    const double h = 1e-6 * parameter_scale(x[static_cast<int>(k)]);
     x[static_cast<int>(k)] += h;
     const SensorConfig c2 = with_sensor_parameters(s_.sensors, s_.sensor_parameters, x.data());
-    dY[ns + k] = pick(quotient(measure_trajectory(m, c2, last_.q, last_.v, last_.vdot), all, h));
+    dY[ns + k] = select_channels(quotient(measure_trajectory(m, c2, last_.q, last_.v, last_.vdot), all, h));
   }
   return true;
 }

@@ -145,8 +145,6 @@ void initial_vectors(const System& sys, const DaeLayout& L, const VectorX& param
   yp.segment(L.iz(), L.nz) = cs.zdot;
 }
 
-// Scale of a parameter (IDAS' pbar, and our difference steps).
-double parameter_scale(double p) { return p != 0.0 ? std::abs(p) : 1.0; }
 // The sensitivity residual's difference step, relative to the parameter's
 // scale: at 1e-7 the quotients drowned in round-off (the corrector failed at
 // the first input change); 1e-4 leaves a truncation error of ~1e-4 relative.
@@ -263,7 +261,6 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
                                                    : std::clamp(1e-9 / opt.rtol, 0.01, 0.33);
   check_flag(IDASetNonlinConvCoef(ida.mem, newton), "IDASetNonlinConvCoef");
 
-  std::vector<int> plist;
   std::vector<double> pbar;
   if (sensitivity) {
     const SensitivityRequest& req = *sensitivity;
@@ -278,14 +275,13 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
     ida.yS = N_VCloneVectorArray(ida.ns, ida.y);
     ida.ypS = N_VCloneVectorArray(ida.ns, ida.y);
     initial_sensitivities(sys, L, params, inputs, t_out[0], x0, req, ida);
-    plist = req.parameters;
     run.sensitivity_parameters = req.parameters;
-    for (int i : plist) {
+    for (int i : req.parameters) {
       pbar.push_back(parameter_scale(params[i]));
       run.sensitivity_steps.push_back(kSensitivityStep * pbar.back());
     }
     check_flag(IDASensInit(ida.mem, ida.ns, IDA_STAGGERED, sensitivity_residual_fn, ida.yS, ida.ypS), "IDASensInit");
-    check_flag(IDASetSensParams(ida.mem, nullptr, pbar.data(), plist.data()), "IDASetSensParams");
+    check_flag(IDASetSensParams(ida.mem, nullptr, pbar.data(), run.sensitivity_parameters.data()), "IDASetSensParams");
     // The sensitivities' absolute tolerances (which only steer their
     // corrector: they are out of the error test) are the states' scaled by
     // the parameter, and 100 times looser: with the states' own (IDAS' "EE"

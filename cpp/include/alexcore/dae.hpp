@@ -14,6 +14,7 @@
 #pragma once
 
 #include <chrono>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -137,6 +138,10 @@ struct SensitivityRequest {
   // quaternion's four numbers), z may be empty (at rest for the commands).
   std::vector<State> initial;
 };
+
+// A parameter's scale for sensitivities (IDAS' pbar) and the difference
+// steps taken relative to it: |p|, or 1 for a parameter at 0.
+inline double parameter_scale(double p) { return p != 0.0 ? std::abs(p) : 1.0; }
 
 // Integrates from x0 at t_out[0] and reports the state at every t_out; with
 // a request also the state's sensitivities (Trajectory::sensitivities).

@@ -61,6 +61,7 @@ class FlightOutputSimulator : public OutputSimulator {
   State initial_state_sensitivity(const VectorX& p, int i) const;
 
  private:
+  MatrixX select_channels(const MatrixX& all) const;  // the record's channels of all sensor channels
   FlightRecordSetup s_;
   Trajectory last_;
   VectorX last_system_theta_;  // the system part of theta that made last_ (measurement-only trials reuse it)

@@ -1,9 +1,8 @@
 #include <algorithm>
 #include <cmath>
-#include <exception>
-#include <thread>
 
 #include "alexcore/estimation/estimator.hpp"
+#include "alexcore/parallel.hpp"
 
 namespace alexcore {
 
@@ -43,23 +42,12 @@ bool residual_jacobian(ResidualModel& model, std::vector<std::unique_ptr<Residua
   for (auto& c : clones) workers.push_back(c.get());
   const int nw = std::min<int>(static_cast<int>(workers.size()), std::max(n, 1));
   std::vector<char> ok(n, 0);
-  std::vector<std::exception_ptr> errors(nw);
-  auto work = [&](int w) {
-    try {
-      for (int j = w; j < n; j += nw) {
-        const double h = rel * std::max(std::abs(theta[j]), scale[j]);
-        ok[j] = difference_column(*workers[w], theta, r0, j, h, options, J);
-      }
-    } catch (...) {
-      errors[w] = std::current_exception();
+  parallel_for(nw, [&](int w) {
+    for (int j = w; j < n; j += nw) {
+      const double h = rel * std::max(std::abs(theta[j]), scale[j]);
+      ok[j] = difference_column(*workers[w], theta, r0, j, h, options, J);
     }
-  };
-  std::vector<std::thread> threads;
-  for (int w = 1; w < nw; ++w) threads.emplace_back(work, w);
-  work(0);
-  for (auto& t : threads) t.join();
-  for (auto& e : errors)
-    if (e) std::rethrow_exception(e);
+  });
   return std::all_of(ok.begin(), ok.end(), [](char c) { return c != 0; });
 }
 

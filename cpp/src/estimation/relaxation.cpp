@@ -156,7 +156,7 @@ class ProgressRelay final : public ceres::IterationCallback {
  private:
   // 1/2 |P r|^2, P the projection onto the free columns of J: neither held nor
   // pushed against their bound (a parameter that reached its bound during this run).
-  double decrement() const {
+  double decrement() {
     VectorX r;
     MatrixX J;
     try {
@@ -189,7 +189,7 @@ class ProgressRelay final : public ceres::IterationCallback {
   const EstimatorOptions& options_;
   const std::vector<int>& held_;
   int n_held_;                  // parameters that may be held (active_bounds)
-  mutable bool newly_pinned_ = false;
+  bool newly_pinned_ = false;
   const ProgressCallback& progress_;
   EstimationResult& result_;
 };
