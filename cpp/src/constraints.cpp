@@ -30,7 +30,7 @@ void add_row(const Model& model, const Data& d, int body, const Vector3& p, cons
   for (int k = body; k >= 0; k = model.joints[k].parent) {
     const Joint& j = model.joints[k];
     for (int c = 0; c < j.nv; ++c) {
-      const Motion col = d.oMi[k].act_motion(d.S[k].col(c));
+      const auto col = d.J.col(j.idx_v + c);
       G(row, j.idx_v + c) += r.dot(col.head<3>()) + s_total.dot(col.tail<3>());
     }
   }

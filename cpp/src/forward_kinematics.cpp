@@ -14,6 +14,7 @@ void kinematics_pass(const Model& model, Data& data, const VectorX& q, const Vec
     joint_calc(j, q, MJ, data.S[i]);
     data.liMi[i] = j.placement * MJ;
     data.oMi[i] = p < 0 ? data.liMi[i] : data.oMi[p] * data.liMi[i];
+    for (int c = 0; c < j.nv; ++c) data.J.col(j.idx_v + c) = data.oMi[i].act_motion(data.S[i].col(c));
     if (!v) continue;
     const Motion vJ = joint_motion(j, data.S[i], *v);
     data.v[i] = p < 0 ? vJ : Motion(data.liMi[i].act_inv_motion(data.v[p]) + vJ);

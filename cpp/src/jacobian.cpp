@@ -9,7 +9,7 @@ void body_jacobian(const Model& model, const Data& data, int body, ReferenceFram
   for (int k = body; k >= 0; k = model.joints[k].parent) {
     const Joint& j = model.joints[k];
     for (int c = 0; c < j.nv; ++c) {
-      const Motion col = data.oMi[k].act_motion(data.S[k].col(c));  // world frame, world origin
+      const Motion col = data.J.col(j.idx_v + c);  // world frame, world origin
       Motion out;
       switch (frame) {
         case ReferenceFrame::World: out = col; break;
@@ -31,7 +31,7 @@ void point_jacobian(const Model& model, const Data& data, int body, const Vector
   for (int k = body; k >= 0; k = model.joints[k].parent) {
     const Joint& j = model.joints[k];
     for (int c = 0; c < j.nv; ++c) {
-      const Motion col = data.oMi[k].act_motion(data.S[k].col(c));
+      const auto col = data.J.col(j.idx_v + c);
       J.col(j.idx_v + c) = col.head<3>() - p.cross(col.tail<3>());
     }
   }

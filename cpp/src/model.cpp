@@ -182,6 +182,7 @@ Data::Data(const Model& model)
     : liMi(model.nbodies()),
       oMi(model.nbodies()),
       S(model.nbodies()),
+      J(Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nv)),
       v(model.nbodies(), Motion::Zero()),
       a(model.nbodies(), Motion::Zero()),
       cJ(model.nbodies(), Motion::Zero()),

@@ -78,6 +78,10 @@ struct Data {
   std::vector<SE3> liMi;     // body frame in the parent body frame
   std::vector<SE3> oMi;      // body frame in the world
   std::vector<Matrix6x> S;   // motion subspace, body frame
+  // Joint motion columns in the world frame about the world origin (6 x nv,
+  // Pinocchio's data.J), from forward kinematics: Jacobians and constraint
+  // rows read them instead of transforming S per row.
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J;
   std::vector<Motion> v;     // spatial velocity, body frame
   std::vector<Motion> a;     // spatial acceleration, body frame (gravity not included)
   std::vector<Motion> cJ;    // velocity-product acceleration S_dot v + v x (S v), body frame
