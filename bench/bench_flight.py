@@ -1,5 +1,5 @@
 """120 s coupled flight of the built-in ALEX model (maneuver card A, flown as
-alexcore.simulate_record flies it: from trim, max step 0.02 s) with every
+alexcore.simulate_record flies it: from trim, stopping on the input kinks) with every
 sensor channel evaluated at 50 Hz (the noise-free C++ sensor model on all
 6001 samples, video channels included). The trim is set-up and not timed.
 
@@ -21,7 +21,7 @@ RUNS = 3
 
 def fly(flight, t, dl, dr, trim, meta):
     t0 = time.perf_counter()
-    traj = flight.simulate(t, dl, dr, x0=trim, max_step=CONFIG["max_step_s"])
+    traj = flight.simulate(t, dl, dr, x0=trim)
     t1 = time.perf_counter()
     ac.measure_trajectory(flight.description, traj.q, traj.v, traj.vdot, meta)
     t2 = time.perf_counter()

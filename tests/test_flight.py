@@ -41,6 +41,24 @@ def test_trim_is_steady(nominal):
     assert np.abs(traj.vdot).max() < 1e-3
 
 
+def test_a_turn_after_a_long_trim_flies_as_with_a_step_cap():
+    """Without a step cap the integrator takes long steps in the trim and
+    stops on the input's kink (InputTable.kinks; tests/cpp/test_dae.cpp has
+    the body at rest that steps over a pull without the stops): the same
+    turn as with steps capped at 0.02 s, in fewer steps."""
+    fl = Flight.build(params={"Cm0": 2 * Flight.build().parameters["Cm0"]})
+    t = np.arange(0.0, 25.0 + 1e-9, 0.02)
+    dl = np.where(t >= 20.0, 0.25, 0.0)
+    trim = fl.trim()
+    free = fl.simulate(t, dl, 0.0, x0=trim)
+    capped = fl.simulate(t, dl, 0.0, x0=trim, max_step=0.02)
+    r_free, r_capped = free.v[:, 5], capped.v[:, 5]   # the capsule's yaw rate
+    assert np.abs(r_free[t < 20.0]).max() < 1e-6
+    assert np.abs(r_capped[-1]) > 0.05
+    np.testing.assert_allclose(r_free, r_capped, atol=1e-3 * np.abs(r_capped).max())
+    assert free.stats["steps"] < capped.stats["steps"]
+
+
 def test_relative_motion_in_the_papers_ranges(nominal, card_a):
     """Card A (turns, doublet, symmetric brake): relative motion within what the
     paper measured: twist < 20 deg, lateral < 0.5 m, longitudinal < 0.3 m in

@@ -238,13 +238,22 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
   check_flag(IDASetId(ida.mem, ida.id), "IDASetId");
   check_flag(IDASetSuppressAlg(ida.mem, SUNTRUE), "IDASetSuppressAlg");
   check_flag(IDASetMaxNumSteps(ida.mem, opt.max_steps), "IDASetMaxNumSteps");
-  // From a steady state the integrator would grow its step past input
-  // changes it has not seen yet: never step further than the input table's spacing.
-  double max_step = opt.max_step;
-  if (max_step <= 0 && inputs.t.size() > 2)
-    max_step = (inputs.t.tail(inputs.t.size() - 1) - inputs.t.head(inputs.t.size() - 1)).minCoeff();
-  if (max_step > 0) check_flag(IDASetMaxStep(ida.mem, max_step), "IDASetMaxStep");
-  check_flag(IDASetStopTime(ida.mem, t_out[t_out.size() - 1]), "IDASetStopTime");
+  if (opt.max_step > 0) check_flag(IDASetMaxStep(ida.mem, opt.max_step), "IDASetMaxStep");
+  // From a steady state the integrator would grow its step past an input
+  // change it has not seen yet; it stops on every kink of the inputs instead
+  // (of the delayed commands too) and is free to take long steps between.
+  std::vector<double> stops = inputs.kinks();
+  const double t_end = t_out[t_out.size() - 1];
+  if (sys.actuator && sys.actuator->delay(params) > 0) {
+    const size_t n = stops.size();
+    for (size_t i = 0; i < n; ++i) stops.push_back(stops[i] + sys.actuator->delay(params));
+    std::sort(stops.begin(), stops.end());
+  }
+  stops.erase(std::remove_if(stops.begin(), stops.end(), [&](double s) { return s <= t_out[0] || s >= t_end; }),
+              stops.end());
+  stops.push_back(t_end);
+  size_t next_stop = 0;
+  check_flag(IDASetStopTime(ida.mem, stops[0]), "IDASetStopTime");
   // Measured on ALEX: more Newton iterations and fewer Jacobian updates per
   // change of the step size cut the residual evaluations by a third.
   check_flag(IDASetMaxNonlinIters(ida.mem, 8), "IDASetMaxNonlinIters");
@@ -343,7 +352,14 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
   record(0);
   for (int k = 1; k < n_out; ++k) {
     sunrealtype tret = t_out[k - 1];
-    const int flag = IDASolve(ida.mem, t_out[k], &tret, ida.y, ida.yp, IDA_NORMAL);
+    int flag = IDA_SUCCESS;
+    for (;;) {
+      flag = IDASolve(ida.mem, t_out[k], &tret, ida.y, ida.yp, IDA_NORMAL);
+      if (flag != IDA_TSTOP_RETURN) break;
+      while (next_stop + 1 < stops.size() && stops[next_stop] <= tret) ++next_stop;
+      check_flag(IDASetStopTime(ida.mem, stops[next_stop]), "IDASetStopTime");
+      if (tret >= t_out[k]) break;
+    }
     if (flag < 0) {
       sunrealtype tcur = tret;
       IDAGetCurrentTime(ida.mem, &tcur);

@@ -53,6 +53,23 @@ void InputTable::eval(double time, VectorX& out) const {
   out = ((1.0 - s) * u.row(i) + s * u.row(i + 1)).transpose();
 }
 
+std::vector<double> InputTable::kinks() const {
+  std::vector<double> out;
+  const int n = static_cast<int>(t.size());
+  for (int i = 1; i + 1 < n; ++i)
+    for (int c = 0; c < u.cols(); ++c) {
+      // Slopes compared as increments over the later interval, to round-off of the channel's values.
+      const double before = (u(i, c) - u(i - 1, c)) * (t[i + 1] - t[i]) / (t[i] - t[i - 1]);
+      const double after = u(i + 1, c) - u(i, c);
+      const double scale = std::max({std::abs(u(i - 1, c)), std::abs(u(i, c)), std::abs(u(i + 1, c))});
+      if (std::abs(after - before) > 1e-12 * scale) {
+        out.push_back(t[i]);
+        break;
+      }
+    }
+  return out;
+}
+
 int Constraint::rows() const {
   if (user) return user->rows;
   int r = 0;

@@ -110,7 +110,7 @@ def simulate_record(source: Card | Record | str, duration: float | None = None, 
     say(f"simulate: trim at heading {math.degrees(heading):.1f} deg: airspeed {trim.airspeed:.2f} m/s, "
         f"sink {trim.sink_rate:.2f} m/s, L/D {trim.glide_ratio:.2f}")
     say(f"simulate: flying {t[-1] - t[0]:.1f} s ({t.size} samples) ...")
-    traj = flight.simulate(t - t[0], dl, dr, x0=trim, seed=flight_seed, max_step=CONFIG["max_step_s"])
+    traj = flight.simulate(t - t[0], dl, dr, x0=trim, seed=flight_seed)
     say(f"simulate: flown in {time.perf_counter() - started:.1f} s; sensors ...")
     table = sensor_table(flight.description, traj.t, traj.q, traj.v, traj.vdot, meta,
                          effects=[{"name": e.name, "params": e.params} for e in measurement_effects(effects)],

@@ -26,7 +26,6 @@ import pandas as pd
 
 from .atomic import atomic_outputs
 from .cards import load_card
-from .flightsim import CONFIG as FLIGHT_CONFIG
 from .records import DATA_DIR
 
 CONFIG = tomllib.loads((DATA_DIR / "studies.toml").read_text())
@@ -88,7 +87,7 @@ def fly(job: dict) -> Run:
     try:
         flight = Flight.build(params=job["params"], rigid=job["rigid"])
         trim = flight.trim(delta_l=float(dl[0]), delta_r=float(dr[0]))
-        traj = flight.simulate(t, dl, dr, x0=trim, seed=0, max_step=FLIGHT_CONFIG["max_step_s"])
+        traj = flight.simulate(t, dl, dr, x0=trim, seed=0)
         rel = relative_motion_of(flight.description, traj.q)
         psi = capsule_heading(traj.q)
     except (ValueError, RuntimeError) as e:   # ModelError, SimulationError

@@ -85,3 +85,50 @@ TEST(DaeJacobian, MatchesCentralDifferencesOfTheResidual) {
   const int ia = ws.layout.ilambda();
   EXPECT_LT((J.rightCols(N - ia) - Jfd.rightCols(N - ia)).cwiseAbs().maxCoeff(), 1e-8 * (1.0 + Jfd.cwiseAbs().maxCoeff()));
 }
+
+TEST(InputTable, KinksAreWhereASlopeChanges) {
+  // A hold, a ramp at uneven spacing, a hold; the second channel constant.
+  InputTable in;
+  in.names = {"a", "b"};
+  in.t = (VectorX(7) << 0.0, 1.0, 2.0, 2.5, 3.5, 4.0, 5.0).finished();
+  in.u = MatrixX::Constant(7, 2, 0.3);
+  in.u.col(0) << 0.0, 0.0, 0.0, 0.05, 0.15, 0.2, 0.2;  // slope 0.1 from t = 2 to 4
+  in.check();
+  const std::vector<double> k = in.kinks();
+  ASSERT_EQ(k.size(), 2u);
+  EXPECT_EQ(k[0], 2.0);
+  EXPECT_EQ(k[1], 4.0);
+  in.u.col(0).setConstant(0.1);
+  EXPECT_TRUE(in.kinks().empty());
+}
+
+TEST(Simulate, StopsOnAnInputKinkAfterALongRest) {
+  // A free body at rest without gravity: the local error is zero, the step
+  // grows geometrically, and without stops the integrator stepped across the
+  // short pull at t = 20 s and ended at rest.
+  ModelBuilder b;
+  b.set_gravity(Vector3::Zero());
+  b.add_body("body", "world", JointType::FreeFlyer, SE3(), box(2.0));
+  System sys;
+  sys.model = b.build();
+  sys.input_names = {"pull"};
+  auto line = std::make_shared<ControlLine>();
+  line->body_a = -1;
+  line->a = Vector3(10.0, 0.0, 0.0);
+  line->body_b = 0;
+  line->input = 0;
+  line->F0.value = 0.0;
+  line->k.value = 50.0;
+  sys.forces.push_back(line);
+  InputTable in;
+  in.names = {"pull"};
+  in.t = (VectorX(4) << 0.0, 20.0, 20.05, 20.1).finished();
+  in.u = (MatrixX(4, 1) << 0.0, 0.0, 1.0, 0.0).finished();  // 2.5 N s of impulse
+  in.check();
+  const State x0{neutral(sys.model), VectorX::Zero(sys.model.nv), VectorX()};
+  const VectorX t_out = (VectorX(2) << 0.0, 30.0).finished();
+  const Trajectory tr = simulate(sys, VectorX(), in, x0, t_out);
+  // The body origin's x velocity after the impulse: that of the centre of
+  // mass, 1.25 m/s, to within the spin the off-centre pull gives it.
+  EXPECT_NEAR(tr.v(1, 0), 2.5 / 2.0, 0.05);
+}

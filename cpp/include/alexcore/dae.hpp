@@ -26,7 +26,7 @@ struct SimulationOptions {
   double rtol = 1e-6;
   double atol_q = 1e-8;   // positions [m], angles [rad], quaternions
   double atol_v = 1e-6;   // velocities
-  double max_step = 0.0;  // 0: the input table's smallest spacing (so no input change is stepped over)
+  double max_step = 0.0;  // 0: none (the integrator stops on every input kink, InputTable::kinks)
   long max_steps = 2'000'000;  // over the whole run
   double max_wall_s = 0.0;     // 0: no limit; else the run ends with SimulationError
   double newton_coefficient = 0.0;  // IDA's Newton convergence coefficient; 0: 1e-9 / rtol within [0.01, 0.33]

@@ -37,6 +37,9 @@ struct InputTable {
   MatrixX u;  // t.size() x names.size()
   void check() const;
   void eval(double time, VectorX& out) const;
+  // Interior sample times where some channel's slope changes, ascending:
+  // the integrator stops on each rather than stepping across it.
+  std::vector<double> kinks() const;
 };
 
 // Holonomic loop-closure constraints are built from primitives; body -1 is
