@@ -18,8 +18,8 @@ write over the same C++ simulator.
 Both use the relative difference step of data/fitting.toml (fd_step 1e-3):
 scipy's default (1.5e-8) is far inside the integrator's noise (rtol 1e-6; a
 1e-6 step already drowns in it, fitting.toml).
-One core means the process pinned to CPU 0, where alexcore's two difference
-threads then share it. alexcore's time includes its Cramér-Rao bounds, which
+One core means the process pinned to CPU 0; alexcore's fit then runs one
+thread (fit_records' default: the cores it may use, at most 2). alexcore's time includes its Cramér-Rao bounds, which
 the baseline does not compute. Takes a few minutes.
 
     PYTHONPATH=python:tests python3 bench/bench_fit.py

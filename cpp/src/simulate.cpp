@@ -6,6 +6,7 @@
 #include <idas/idas.h>
 #include <nvector/nvector_serial.h>
 #include <sunmatrix/sunmatrix_dense.h>
+#include <sunnonlinsol/sunnonlinsol_newton.h>
 
 #include "alexcore/algorithms.hpp"
 #include "alexcore/dae.hpp"
@@ -15,12 +16,37 @@ namespace alexcore {
 
 namespace {
 
+// The sensitivity corrector's convergence test. The sensitivity equations are
+// linear and kept out of the error test, so a first correction already
+// within their tolerances (WRMS norm <= 1) is accepted as it is; a larger one
+// is iterated as IDAS would (its rate test, to the Newton tolerance). On a
+// 13-parameter card-A Jacobian: 11 % less time, the error against central
+// differences unchanged (median 2.4 %, worst 13.9 %; docs/estimation.md).
+struct SensitivityCorrectorTest {
+  double first_norm = 0.0;
+};
+int sensitivity_convergence_test(SUNNonlinearSolver nls, N_Vector, N_Vector delta, sunrealtype tol, N_Vector ewt,
+                                 void* data) {
+  auto* test = static_cast<SensitivityCorrectorTest*>(data);
+  const double norm = N_VWrmsNorm(delta, ewt);
+  int m = 0;
+  SUNNonlinSolGetCurIter(nls, &m);
+  if (m == 0) {
+    test->first_norm = norm;
+    return norm <= 1.0 ? SUN_NLS_SUCCESS : SUN_NLS_CONTINUE;
+  }
+  const double rate = std::pow(norm / test->first_norm, 1.0 / m);
+  if (rate > 0.9) return SUN_NLS_CONV_RECVR;
+  return rate / (1.0 - rate) * norm <= tol ? SUN_NLS_SUCCESS : SUN_NLS_CONTINUE;
+}
+
 struct IdaRun {
   DaeWorkspace ws;
   std::vector<int> sensitivity_parameters;
   std::vector<double> sensitivity_steps;
   std::string last_error, callback_error;
   bool out_of_time = false;
+  SensitivityCorrectorTest sensitivity_test;
   void* mem = nullptr;  // for the error weights and step size the Jacobian needs
   N_Vector ewt = nullptr;
   IdaRun(const System& s, const VectorX& p, const InputTable& in) : ws(s, p, in) {}
@@ -77,6 +103,7 @@ int jacobian_fn(sunrealtype t, sunrealtype cj, N_Vector y, N_Vector yp, N_Vector
   }
 }
 
+
 void error_fn(int, const char* module, const char* function, char* msg, void* user) {
   auto* run = static_cast<IdaRun*>(user);
   run->last_error = std::string(module) + "/" + function + ": " + msg;
@@ -90,9 +117,11 @@ struct Ida {
   int ns = 0;
   SUNMatrix A = nullptr;
   SUNLinearSolver LS = nullptr;
+  SUNNonlinearSolver sensitivity_nls = nullptr;
   void* mem = nullptr;
   ~Ida() {
     if (mem) IDAFree(&mem);
+    if (sensitivity_nls) SUNNonlinSolFree(sensitivity_nls);
     if (yS) N_VDestroyVectorArray(yS, ns);
     if (ypS) N_VDestroyVectorArray(ypS, ns);
     if (atolS) N_VDestroyVectorArray(atolS, ns);
@@ -301,6 +330,11 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
     check_flag(IDASensSVtolerances(ida.mem, opt.rtol, ida.atolS), "IDASensSVtolerances");
     check_flag(IDASetSensErrCon(ida.mem, SUNFALSE), "IDASetSensErrCon");
     check_flag(IDASetSensMaxNonlinIters(ida.mem, 8), "IDASetSensMaxNonlinIters");
+    ida.sensitivity_nls = SUNNonlinSol_NewtonSens(ida.ns, ida.y, ida.ctx);
+    if (!ida.sensitivity_nls) throw SimulationError("SUNNonlinSol_NewtonSens failed");
+    check_flag(IDASetNonlinearSolverSensStg(ida.mem, ida.sensitivity_nls), "IDASetNonlinearSolverSensStg");
+    check_flag(SUNNonlinSolSetConvTestFn(ida.sensitivity_nls, sensitivity_convergence_test, &run.sensitivity_test),
+               "SUNNonlinSolSetConvTestFn");
   }
 
   Trajectory tr;

@@ -6,6 +6,7 @@ clones); this module only assembles the records and reads the result.
 from __future__ import annotations
 
 import math
+import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -168,7 +169,9 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     "longitudinal") to one or several records at once (shared parameters).
     effects: effect specs (as parse_effects) switched on in the model; their
     parameters can be fitted by their names "effect.param".
-    n_threads: threads for the Jacobian, sensitivity runs or difference columns (None: 2).
+    n_threads: threads for the Jacobian, sensitivity runs or difference columns (None: the
+    cores this process may run on, at most 2; threads beyond the cores only repeat work,
+    each sensitivity thread integrates the states again).
     jacobian: "sensitivities" (IDAS) or "differences" (None: data/fitting.toml)."""
     effects = effect_dicts(effects)
     flight = Flight.build(effects=[e for e in effects if e["name"] not in MEASUREMENT_EFFECTS],
@@ -176,11 +179,13 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     fitted = _parameter_names(flight, params)
     channels = list(channels or CONFIG["channels"])
     recs = _records(records)
+    if n_threads is None:
+        n_threads = min(2, len(os.sched_getaffinity(0)))
     stacked = _core.StackedSimulator(len(fitted))
     keep = []
     for rec in recs:
         sim = record_simulator(flight, rec, fitted, channels, effects, jacobian=jacobian,
-                               threads=2 if n_threads is None else int(n_threads))
+                               threads=int(n_threads))
         keep.append(sim)
         stacked.add_record(sim, list(range(len(fitted))))
     Y = np.vstack([np.column_stack([rec.channel(c) for c in channels]) for rec in recs])
@@ -195,8 +200,7 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     opts.tolerance = float(CONFIG["tolerance"])
     opts.decrement_tolerance = float(CONFIG["decrement_tolerance"])
     opts.fd_step = float(CONFIG["fd_step"])
-    if n_threads is not None:
-        opts.n_threads = int(n_threads)
+    opts.n_threads = int(n_threads)
     lower, upper = np.full(len(fitted), -np.inf), np.full(len(fitted), np.inf)
     for n, (lo, hi) in (bounds or {}).items():
         if n not in fitted:

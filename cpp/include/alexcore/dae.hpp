@@ -128,8 +128,9 @@ ConsistentState consistent_state(const System& sys, const VectorX& params, const
 
 // Forward sensitivities of the trajectory with respect to some parameters:
 // IDAS' staggered corrector on the sensitivity equations, their residuals by
-// IDAS' difference quotients (y, y' and p moved together), sensitivities
-// kept out of the error test (the step sequence is the nominal run's).
+// dae_sensitivity_residual, a first correction within tolerance accepted
+// without a second iteration, sensitivities kept out of the error test (the
+// step sequence is the nominal run's).
 // docs/estimation.md has the measurements behind these choices.
 struct SensitivityRequest {
   std::vector<int> parameters;  // indices into params
