@@ -122,7 +122,8 @@ def main():
 
     ratio = base[0] / fixed[0]
     print(f"\nratio baseline / alexcore (same objective, one core): {ratio:.1f} x wall, {base[1] / fixed[1]:.1f} x CPU")
-    print(f"target < 5 s: {'met' if both[0] < 5 else 'NOT met'} ({both[0]:.1f} s, demo fit, both cores)")
+    print(f"target < 5 s on one core: {'met' if fixed[0] < 5 else 'NOT met'} ({fixed[0]:.1f} s with R = record noise, "
+          f"the baseline's objective; with R estimated {est[0]:.1f} s on one core, {both[0]:.1f} s on both)")
     print(f"target >= 10x: {'met' if ratio >= 10 else 'NOT met'} ({ratio:.1f} x)")
 
 

@@ -27,13 +27,16 @@ Vector3 world_alpha(const Data& d, int body) {
 void add_row(const Model& model, const Data& d, int body, const Vector3& p, const Vector3& r,
              const Vector3& s, MatrixX& G, int row) {
   const Vector3 s_total = s + p.cross(r);
-  for (int k = body; k >= 0; k = model.joints[k].parent) {
-    const Joint& j = model.joints[k];
-    for (int c = 0; c < j.nv; ++c) {
-      const auto col = d.J.col(j.idx_v + c);
-      G(row, j.idx_v + c) += r.dot(col.head<3>()) + s_total.dot(col.tail<3>());
-    }
-  }
+  for_each_joint_column(model, d, body, [&](int i, const auto& col) {
+    G(row, i) += r.dot(col.template head<3>()) + s_total.dot(col.template tail<3>());
+  });
+}
+// G_rows += sign * (linear velocity of world point p of `body`): three rows at once.
+void add_point_rows(const Model& model, const Data& d, int body, const Vector3& p, double sign, MatrixX& G,
+                    int row) {
+  for_each_joint_column(model, d, body, [&](int i, const auto& col) {
+    G.block<3, 1>(row, i) += sign * (col.template head<3>() - p.cross(col.template tail<3>()));
+  });
 }
 }  // namespace
 
@@ -80,11 +83,8 @@ void constraint_jacobian(const System& sys, const Data& d, const VectorX& q, Mat
       const Vector3 pa = world_point(d, pr.body_a, pr.a), pb = world_point(d, pr.body_b, pr.b);
       switch (pr.type) {
         case PrimitiveType::Coincident:
-          for (int k = 0; k < 3; ++k) {
-            const Vector3 e = Vector3::Unit(k);
-            add_row(model, d, pr.body_a, pa, e, zero, G, row + k);
-            add_row(model, d, pr.body_b, pb, -e, zero, G, row + k);
-          }
+          add_point_rows(model, d, pr.body_a, pa, 1.0, G, row);
+          add_point_rows(model, d, pr.body_b, pb, -1.0, G, row);
           break;
         case PrimitiveType::Distance:
           add_row(model, d, pr.body_a, pa, pa - pb, zero, G, row);

@@ -76,8 +76,10 @@ bool dae_residual(DaeWorkspace& ws, double t, const double* y, const double* yp,
   constraint_jacobian(ws.sys, ws.data, ws.q, ws.G);
 
   // Kinematics with the GGL projection term.
+  // lazyProduct: these products are a few dozen entries, below where Eigen's
+  // blocked matrix-vector kernel pays off.
   ws.w = ws.v;
-  if (L.nc > 0) ws.w.noalias() -= ws.G.transpose() * mu_g;
+  if (L.nc > 0) ws.w.noalias() -= ws.G.transpose().lazyProduct(mu_g);
   tangent_apply(model, ws.q, ws.w, ws.qd);
   res.head(L.nq) = Eigen::Map<const VectorX>(yp, L.nq) - ws.qd;
   for (int k = 0; k < L.nquat; ++k) {
@@ -86,8 +88,8 @@ bool dae_residual(DaeWorkspace& ws, double t, const double* y, const double* yp,
   }
   res.segment(L.iv(), L.nv) = tau - ws.tau_f;
   if (L.nc > 0) {
-    res.segment(L.iv(), L.nv).noalias() -= ws.G.transpose() * lambda;
-    res.segment(L.ilambda(), L.nc).noalias() = ws.G * ws.v;
+    res.segment(L.iv(), L.nv).noalias() -= ws.G.transpose().lazyProduct(lambda);
+    res.segment(L.ilambda(), L.nc).noalias() = ws.G.lazyProduct(ws.v);
     res.segment(L.imu(), L.nc) = ws.g;
   }
   for (int k = 0; k < L.nquat; ++k)

@@ -36,6 +36,16 @@ Vector3 point_velocity(const Data& data, int body, const Vector3& point);
 Vector3 point_acceleration(const Data& data, int body, const Vector3& point);
 
 // jacobian.cpp (after forward_kinematics with q).
+// f(index in v, column of data.J) for every joint column that moves `body`
+// (its chain to the root; none for the world, body -1), after forward kinematics.
+template <class F>
+void for_each_joint_column(const Model& model, const Data& data, int body, F&& f) {
+  for (int k = body; k >= 0; k = model.joints[k].parent) {
+    const Joint& j = model.joints[k];
+    for (int c = 0; c < j.nv; ++c) f(j.idx_v + c, data.J.col(j.idx_v + c));
+  }
+}
+
 void body_jacobian(const Model& model, const Data& data, int body, ReferenceFrame frame,
                    MatrixX& J);
 // World-frame linear-velocity Jacobian (3 x nv) of a body-fixed point.
