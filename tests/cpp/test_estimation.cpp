@@ -200,6 +200,7 @@ class Decay final : public OutputSimulator {
   }
   bool sensitivities(const VectorX& th, MatrixX& Y, std::vector<MatrixX>& dY) override {
     ++sensitivity_calls;
+    sensitivity_points.push_back(th);
     simulate(th, Y);
     dY.assign(2, MatrixX(50, 1));
     for (int k = 0; k < 50; ++k) {
@@ -210,6 +211,7 @@ class Decay final : public OutputSimulator {
     return true;
   }
   int simulations = 0, sensitivity_calls = 0;
+  std::vector<VectorX> sensitivity_points;
 };
 }  // namespace
 
@@ -229,6 +231,22 @@ TEST(OutputError, UsesTheSimulatorsOwnSensitivities) {
   EXPECT_LT(sim.simulations, 4 * (r.iterations + 4));
   EXPECT_NEAR(r.theta[0], 2.0, 4.0 * r.cramer_rao.std[0]);
   EXPECT_NEAR(r.theta[1], 0.7, 4.0 * r.cramer_rao.std[1]);
+}
+
+TEST(OutputError, ANoiseUpdateReweightsTheSensitivitiesInsteadOfSimulatingThemAgain) {
+  Decay sim;
+  MatrixX Y;
+  sim.simulate((VectorX(2) << 2.0, 0.7).finished(), Y);
+  std::mt19937 gen(3);
+  std::normal_distribution<double> n(0.0, 0.01);
+  for (int k = 0; k < 50; ++k) Y(k, 0) += n(gen);
+  OutputErrorOptions o;  // R estimated: every noise update restarts Levenberg-Marquardt at the same estimate
+  const EstimationResult r = estimate_output_error(sim, Y, (VectorX(2) << 1.0, 0.3).finished(), o);
+  ASSERT_TRUE(r.converged) << r.message;
+  ASSERT_GT(r.outer_iterations, 1);
+  for (size_t i = 0; i < sim.sensitivity_points.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      EXPECT_NE(sim.sensitivity_points[i], sim.sensitivity_points[j]) << "sensitivities " << j << " and " << i;
 }
 
 TEST(OutputError, GaussNewtonDecrementEndsTheRunWithoutMovingTheEstimate) {

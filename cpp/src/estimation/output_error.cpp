@@ -36,10 +36,17 @@ class OutputErrorLikelihood final : public LikelihoodModel {
   }
 
   bool jacobian(const VectorX& theta, VectorX& r, MatrixX& J) override {
-    std::vector<MatrixX> dY;
-    if (!sim_->sensitivities(theta, Y_, dY)) return false;
-    if (static_cast<int>(dY.size()) != n_parameters())
-      throw ModelError("sensitivities: expected one matrix per parameter");
+    // The output sensitivities do not depend on R: after a noise update at the
+    // same estimate they are re-weighted, not simulated again.
+    if (dY_theta_.size() != theta.size() || dY_theta_ != theta) {
+      dY_theta_.resize(0);
+      if (!sim_->sensitivities(theta, Y_dY_, dY_)) return false;
+      if (static_cast<int>(dY_.size()) != n_parameters())
+        throw ModelError("sensitivities: expected one matrix per parameter");
+      dY_theta_ = theta;
+    }
+    const std::vector<MatrixX>& dY = dY_;
+    Y_ = Y_dY_;
     fill(r);
     J.resize(n_residuals(), n_parameters());
     for (int p = 0; p < n_parameters(); ++p)
@@ -120,6 +127,9 @@ class OutputErrorLikelihood final : public LikelihoodModel {
   std::unique_ptr<OutputSimulator> owned_;
   std::shared_ptr<OutputErrorData> data_;
   MatrixX Y_;
+  VectorX dY_theta_;  // where dY_ and Y_dY_ (the outputs there) were simulated
+  MatrixX Y_dY_;
+  std::vector<MatrixX> dY_;
 };
 }  // namespace
 
