@@ -213,16 +213,21 @@ class Decay final : public OutputSimulator {
   int simulations = 0, sensitivity_calls = 0;
   std::vector<VectorX> sensitivity_points;
 };
+// Measurements of a = 2, b = 0.7 with noise 0.01 (seeded); the counters reset.
+MatrixX noisy_decay(Decay& sim, unsigned seed) {
+  MatrixX Y;
+  sim.simulate((VectorX(2) << 2.0, 0.7).finished(), Y);
+  std::mt19937 gen(seed);
+  std::normal_distribution<double> n(0.0, 0.01);
+  for (int k = 0; k < 50; ++k) Y(k, 0) += n(gen);
+  sim.simulations = 0;
+  return Y;
+}
 }  // namespace
 
 TEST(OutputError, UsesTheSimulatorsOwnSensitivities) {
   Decay sim;
-  MatrixX Y;
-  sim.simulate((VectorX(2) << 2.0, 0.7).finished(), Y);
-  std::mt19937 gen(9);
-  std::normal_distribution<double> n(0.0, 0.01);
-  for (int k = 0; k < 50; ++k) Y(k, 0) += n(gen);
-  sim.simulations = 0;
+  const MatrixX Y = noisy_decay(sim, 9);
   OutputErrorOptions o;
   const EstimationResult r = estimate_output_error(sim, Y, (VectorX(2) << 1.0, 0.3).finished(), o);
   ASSERT_TRUE(r.converged) << r.message;
@@ -235,11 +240,7 @@ TEST(OutputError, UsesTheSimulatorsOwnSensitivities) {
 
 TEST(OutputError, ANoiseUpdateReweightsTheSensitivitiesInsteadOfSimulatingThemAgain) {
   Decay sim;
-  MatrixX Y;
-  sim.simulate((VectorX(2) << 2.0, 0.7).finished(), Y);
-  std::mt19937 gen(3);
-  std::normal_distribution<double> n(0.0, 0.01);
-  for (int k = 0; k < 50; ++k) Y(k, 0) += n(gen);
+  const MatrixX Y = noisy_decay(sim, 3);
   OutputErrorOptions o;  // R estimated: every noise update restarts Levenberg-Marquardt at the same estimate
   const EstimationResult r = estimate_output_error(sim, Y, (VectorX(2) << 1.0, 0.3).finished(), o);
   ASSERT_TRUE(r.converged) << r.message;
