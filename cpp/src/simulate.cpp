@@ -103,7 +103,6 @@ int jacobian_fn(sunrealtype t, sunrealtype cj, N_Vector y, N_Vector yp, N_Vector
   }
 }
 
-
 void error_fn(int, const char* module, const char* function, char* msg, void* user) {
   auto* run = static_cast<IdaRun*>(user);
   run->last_error = std::string(module) + "/" + function + ": " + msg;
@@ -329,12 +328,12 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
     for (int k = 0; k < ida.ns; ++k) N_VScale(kSensitivityAtolFactor / pbar[k], ida.atol, ida.atolS[k]);
     check_flag(IDASensSVtolerances(ida.mem, opt.rtol, ida.atolS), "IDASensSVtolerances");
     check_flag(IDASetSensErrCon(ida.mem, SUNFALSE), "IDASetSensErrCon");
-    check_flag(IDASetSensMaxNonlinIters(ida.mem, 8), "IDASetSensMaxNonlinIters");
     ida.sensitivity_nls = SUNNonlinSol_NewtonSens(ida.ns, ida.y, ida.ctx);
     if (!ida.sensitivity_nls) throw SimulationError("SUNNonlinSol_NewtonSens failed");
     check_flag(IDASetNonlinearSolverSensStg(ida.mem, ida.sensitivity_nls), "IDASetNonlinearSolverSensStg");
     check_flag(SUNNonlinSolSetConvTestFn(ida.sensitivity_nls, sensitivity_convergence_test, &run.sensitivity_test),
                "SUNNonlinSolSetConvTestFn");
+    check_flag(IDASetSensMaxNonlinIters(ida.mem, 8), "IDASetSensMaxNonlinIters");
   }
 
   Trajectory tr;
