@@ -333,7 +333,11 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
     check_flag(IDASetNonlinearSolverSensStg(ida.mem, ida.sensitivity_nls), "IDASetNonlinearSolverSensStg");
     check_flag(SUNNonlinSolSetConvTestFn(ida.sensitivity_nls, sensitivity_convergence_test, &run.sensitivity_test),
                "SUNNonlinSolSetConvTestFn");
-    check_flag(IDASetSensMaxNonlinIters(ida.mem, 8), "IDASetSensMaxNonlinIters");
+    // 4 corrector iterations (IDAS' default; attaching the solver above resets
+    // the limit to it), not the states' 8: a slow corrector then fails early
+    // and IDAS retries with a fresh iteration matrix. With 8 a 13-parameter
+    // card-A Jacobian took 1.7-2.2 s instead of 1.3-1.4 s.
+    check_flag(IDASetSensMaxNonlinIters(ida.mem, 4), "IDASetSensMaxNonlinIters");
   }
 
   Trajectory tr;
