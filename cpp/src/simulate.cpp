@@ -333,11 +333,12 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
     check_flag(IDASetNonlinearSolverSensStg(ida.mem, ida.sensitivity_nls), "IDASetNonlinearSolverSensStg");
     check_flag(SUNNonlinSolSetConvTestFn(ida.sensitivity_nls, sensitivity_convergence_test, &run.sensitivity_test),
                "SUNNonlinSolSetConvTestFn");
-    // 4 corrector iterations (IDAS' default; attaching the solver above resets
-    // the limit to it), not the states' 8: a slow corrector then fails early
-    // and IDAS retries with a fresh iteration matrix. With 8 a 13-parameter
-    // card-A Jacobian took 1.7-2.2 s instead of 1.3-1.4 s.
-    check_flag(IDASetSensMaxNonlinIters(ida.mem, 4), "IDASetSensMaxNonlinIters");
+    // At most 3 corrector iterations (attaching the solver above resets the
+    // limit to IDAS' 4), not the states' 8: a slow corrector then fails early
+    // and IDAS retries with a fresh iteration matrix. A 13-parameter card-A
+    // Jacobian: 1.2 s with 3, 1.3-1.4 s with 4, 1.7-2.2 s with 8, the same
+    // sensitivities to 0.01 % of their error.
+    check_flag(IDASetSensMaxNonlinIters(ida.mem, 3), "IDASetSensMaxNonlinIters");
   }
 
   Trajectory tr;
