@@ -35,7 +35,6 @@ Vector3 point_velocity(const Data& data, int body, const Vector3& point);
 // Classical acceleration of the point in the world frame (needs the accelerations).
 Vector3 point_acceleration(const Data& data, int body, const Vector3& point);
 
-// jacobian.cpp (after forward_kinematics with q).
 // f(index in v, column of data.J) for every joint column that moves `body`
 // (its chain to the root; none for the world, body -1), after forward kinematics.
 template <class F>
@@ -46,6 +45,7 @@ void for_each_joint_column(const Model& model, const Data& data, int body, F&& f
   }
 }
 
+// jacobian.cpp (after forward_kinematics with q).
 void body_jacobian(const Model& model, const Data& data, int body, ReferenceFrame frame,
                    MatrixX& J);
 // World-frame linear-velocity Jacobian (3 x nv) of a body-fixed point.
