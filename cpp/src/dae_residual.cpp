@@ -28,16 +28,13 @@ DaeWorkspace::DaeWorkspace(const System& s, const VectorX& params, const InputTa
   yj.setZero(layout.size());
   ypj.setZero(layout.size());
   rj.setZero(layout.size());
-  r0.setZero(layout.size());
 }
 
-bool dae_sensitivity_residual(DaeWorkspace& ws, double t, const double* y, const double* yp,
+bool dae_sensitivity_residual(DaeWorkspace& ws, double t, const double* y, const double* yp, const double* r,
                               const std::vector<int>& parameters, const std::vector<double>& eps,
                               const double* const* yS, const double* const* ypS, double* const* rS) {
   const int N = ws.layout.size();
-  const Eigen::Map<const VectorX> y0(y, N), yp0(yp, N);
-  if (!dae_residual(ws, t, y, yp, ws.r0.data())) return false;
-  const VectorX& r0 = ws.r0;
+  const Eigen::Map<const VectorX> y0(y, N), yp0(yp, N), r0(r, N);
   for (size_t k = 0; k < parameters.size(); ++k) {
     const int i = parameters[k];
     const double e = eps[k], p_i = ws.p[i];

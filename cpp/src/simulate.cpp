@@ -67,7 +67,7 @@ int residual_fn(sunrealtype t, N_Vector y, N_Vector yp, N_Vector r, void* user) 
   }
 }
 
-int sensitivity_residual_fn(int ns, sunrealtype t, N_Vector y, N_Vector yp, N_Vector, N_Vector* yS, N_Vector* ypS,
+int sensitivity_residual_fn(int ns, sunrealtype t, N_Vector y, N_Vector yp, N_Vector r, N_Vector* yS, N_Vector* ypS,
                             N_Vector* rS, void* user, N_Vector, N_Vector, N_Vector) {
   auto* run = static_cast<IdaRun*>(user);
   std::vector<const double*> s(ns), sp(ns);
@@ -79,6 +79,7 @@ int sensitivity_residual_fn(int ns, sunrealtype t, N_Vector y, N_Vector yp, N_Ve
   }
   try {
     const bool ok = dae_sensitivity_residual(run->ws, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
+                                             N_VGetArrayPointer(r),
                                              run->sensitivity_parameters, run->sensitivity_steps, s.data(), sp.data(),
                                              out.data());
     return ok ? 0 : 1;

@@ -83,7 +83,6 @@ struct DaeWorkspace {
   std::vector<Force> fext;
   VectorX tau_f, u, g, q, v, qd, vd, w, zdot;
   VectorX yj, ypj, rj;  // the Jacobian's perturbed arguments and residual
-  VectorX r0;           // the sensitivity residual's unperturbed residual
   MatrixX G;
   long evals = 0;
   std::chrono::steady_clock::time_point deadline;
@@ -96,12 +95,12 @@ bool dae_residual(DaeWorkspace& ws, double t, const double* y, const double* yp,
 // Residuals of the forward sensitivity equations (IDAS' resS), one per
 // requested parameter: directional difference quotients of F along
 // (s_k, s'_k, e_k) with a small fixed step eps[k] per parameter, so that
-// they are linear in the sensitivities to the difference error, from F
-// evaluated here at (y, y'): the residual IDAS hands over is the last Newton
-// iterate's, not the converged one's, which the small step cannot tolerate.
+// they are linear in the sensitivities to the difference error, from r =
+// F(t, y, y'), which IDAS hands over (its resval: measured equal to F at the
+// converged states in all 30 000 calls of a card-A fit).
 // With IDAS' own quotients (step sqrt(rtol)) the sensitivities of ALEX were
 // wrong by up to 100 % and the corrector failed (docs/estimation.md).
-bool dae_sensitivity_residual(DaeWorkspace& ws, double t, const double* y, const double* yp,
+bool dae_sensitivity_residual(DaeWorkspace& ws, double t, const double* y, const double* yp, const double* r,
                               const std::vector<int>& parameters, const std::vector<double>& eps,
                               const double* const* yS, const double* const* ypS, double* const* rS);
 
