@@ -284,9 +284,16 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
   size_t next_stop = 0;
   check_flag(IDASetStopTime(ida.mem, stops[0]), "IDASetStopTime");
   // Measured on ALEX: more Newton iterations and fewer Jacobian updates per
-  // change of the step size cut the residual evaluations by a third.
+  // change of the step size cut the residual evaluations by a third. Not so
+  // with many sensitivities, where every corrector iteration costs a residual
+  // per sensitivity more: their runs refresh the iteration matrix on a 1 %
+  // change of cj. Card A, one sensitivity run: 13 parameters 1.20 -> 1.05 s
+  // (twice the Jacobians, 40 % fewer corrector iterations, sensitivity
+  // corrector failures 631 -> 47), 6 parameters 0.68 -> 0.65 s, 3 parameters
+  // 0.46 -> 0.51 s: hence from 6 on.
   check_flag(IDASetMaxNonlinIters(ida.mem, 8), "IDASetMaxNonlinIters");
-  check_flag(IDASetDeltaCjLSetup(ida.mem, 0.5), "IDASetDeltaCjLSetup");
+  const size_t n_sensitivities = sensitivity ? sensitivity->parameters.size() : 0;
+  check_flag(IDASetDeltaCjLSetup(ida.mem, n_sensitivities >= 6 ? 0.01 : 0.5), "IDASetDeltaCjLSetup");
   // Newton converged 30x tighter than IDA's default (0.33): the error test no
   // longer sees Newton's leftovers, so it fails less and steps are longer.
   // Measured on the 120 s ALEX mechanism at rtol 1e-6: steps 6421 -> 3176,
