@@ -195,13 +195,13 @@ class Decay final : public OutputSimulator {
   int n_outputs() const override { return 1; }
   void simulate(const VectorX& th, MatrixX& Y) override {
     ++simulations;
-    Y.resize(50, 1);
-    for (int k = 0; k < 50; ++k) Y(k, 0) = th[0] * std::exp(-th[1] * 0.1 * k);
+    simulation_points.push_back(th);
+    outputs(th, Y);
   }
   bool sensitivities(const VectorX& th, MatrixX& Y, std::vector<MatrixX>& dY) override {
     ++sensitivity_calls;
     sensitivity_points.push_back(th);
-    simulate(th, Y);
+    outputs(th, Y);
     dY.assign(2, MatrixX(50, 1));
     for (int k = 0; k < 50; ++k) {
       const double t = 0.1 * k, e = std::exp(-th[1] * t);
@@ -211,7 +211,13 @@ class Decay final : public OutputSimulator {
     return true;
   }
   int simulations = 0, sensitivity_calls = 0;
-  std::vector<VectorX> sensitivity_points;
+  std::vector<VectorX> simulation_points, sensitivity_points;
+
+ private:
+  static void outputs(const VectorX& th, MatrixX& Y) {
+    Y.resize(50, 1);
+    for (int k = 0; k < 50; ++k) Y(k, 0) = th[0] * std::exp(-th[1] * 0.1 * k);
+  }
 };
 // Measurements of a = 2, b = 0.7 with noise 0.01 (seeded); the counters reset.
 MatrixX noisy_decay(Decay& sim, unsigned seed) {
@@ -221,6 +227,7 @@ MatrixX noisy_decay(Decay& sim, unsigned seed) {
   std::normal_distribution<double> n(0.0, 0.01);
   for (int k = 0; k < 50; ++k) Y(k, 0) += n(gen);
   sim.simulations = 0;
+  sim.simulation_points.clear();
   return Y;
 }
 }  // namespace
@@ -248,6 +255,39 @@ TEST(OutputError, ANoiseUpdateReweightsTheSensitivitiesInsteadOfSimulatingThemAg
   for (size_t i = 0; i < sim.sensitivity_points.size(); ++i)
     for (size_t j = 0; j < i; ++j)
       EXPECT_NE(sim.sensitivity_points[i], sim.sensitivity_points[j]) << "sensitivities " << j << " and " << i;
+}
+
+TEST(OutputError, FarFromTheOptimumATrialPointIsSimulatedTogetherWithItsSensitivities) {
+  auto simulated_too = [](const Decay& sim) {  // points simulated plainly and given sensitivities as well
+    int n = 0;
+    for (const VectorX& s : sim.sensitivity_points)
+      n += static_cast<int>(std::count(sim.simulation_points.begin(), sim.simulation_points.end(), s));
+    return n;
+  };
+  EstimationResult results[2];
+  int duplicates[2], runs[2];
+  for (int k = 0; k < 2; ++k) {
+    Decay sim;
+    const MatrixX Y = noisy_decay(sim, 5);
+    OutputErrorOptions o;
+    o.R = VectorX::Constant(1, 1e-4);
+    o.estimate_R = false;
+    o.decrement_tolerance = 0.05;
+    o.speculation_decrement = k == 0 ? 0.0 : 1.0;  // off, then on while the decrement exceeds 1
+    results[k] = estimate_output_error(sim, Y, (VectorX(2) << 1.0, 0.3).finished(), o);
+    ASSERT_TRUE(results[k].converged) << results[k].message;
+    // The last simulation gives the estimate's outputs, after the fit (the flight simulator
+    // answers it from its last run).
+    ASSERT_EQ(sim.simulation_points.back(), results[k].theta);
+    sim.simulation_points.pop_back();
+    duplicates[k] = simulated_too(sim);
+    runs[k] = sim.simulations + sim.sensitivity_calls;
+  }
+  // Off: each accepted trial point is simulated, then given its sensitivities (the start point is not).
+  EXPECT_GT(duplicates[0], 0);
+  EXPECT_EQ(duplicates[1], 0);
+  EXPECT_LT(runs[1], runs[0]);
+  EXPECT_LT((results[1].theta - results[0].theta).norm(), 1e-10);
 }
 
 TEST(OutputError, GaussNewtonDecrementEndsTheRunWithoutMovingTheEstimate) {

@@ -84,12 +84,21 @@ class ModelCost final : public ceres::CostFunction {
   }
 
   // Ceres evaluates the accepted point twice (without, then with the Jacobian): reuse r.
+  // While speculating, r comes with the model's sensitivities, kept for the Jacobian.
   bool evaluate(const VectorX& theta, VectorX& r) const {
     if (last_theta_.size() == theta.size() && last_theta_ == theta) {
       r = last_r_;
       return true;
     }
-    if (!model_.residuals(theta, r) || !r.allFinite()) return false;
+    MatrixX J;
+    if (speculate && options_.use_sensitivities && model_.jacobian(theta, r, J) && r.allFinite() &&
+        J.allFinite()) {
+      last_J_theta_ = theta;
+      last_J_r_ = r;
+      last_J_ = J;
+    } else if (!model_.residuals(theta, r) || !r.allFinite()) {
+      return false;
+    }
     last_theta_ = theta;
     last_r_ = r;
     return true;
@@ -102,6 +111,7 @@ class ModelCost final : public ceres::CostFunction {
   }
 
   mutable std::exception_ptr error;
+  bool speculate = true;  // the start point's Jacobian is always needed
 
  private:
   ResidualModel& model_;
@@ -114,10 +124,11 @@ class ModelCost final : public ceres::CostFunction {
 
 class ProgressRelay final : public ceres::IterationCallback {
  public:
-  ProgressRelay(const ModelCost& cost, const VectorX& theta, double offset, int outer, const EstimatorOptions& options,
+  ProgressRelay(ModelCost& cost, const VectorX& theta, double offset, int outer, const EstimatorOptions& options,
                 const std::vector<int>& held, int n_held, const ProgressCallback& progress, EstimationResult& result)
       : cost_(cost), theta_(theta), offset_(offset), outer_(outer), tolerance_(0.1 * options.tolerance),
-        decrement_tolerance_(options.decrement_tolerance), options_(options), held_(held), n_held_(n_held),
+        decrement_tolerance_(options.decrement_tolerance), speculation_decrement_(options.speculation_decrement),
+        options_(options), held_(held), n_held_(n_held),
         progress_(progress), result_(result) {}
 
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
@@ -130,7 +141,10 @@ class ProgressRelay final : public ceres::IterationCallback {
     info.step_norm = s.step_norm;
     info.step_accepted = s.step_is_successful;
     info.theta = theta_;
-    if (decrement_tolerance_ > 0.0 && (s.iteration == 0 || s.step_is_successful)) info.decrement = decrement();
+    const bool moved = s.iteration == 0 || s.step_is_successful;
+    if ((decrement_tolerance_ > 0.0 || speculation_decrement_ > 0.0) && moved) info.decrement = decrement();
+    // After a rejected step LM's model has just been wrong: no speculation until one is accepted.
+    cost_.speculate = moved && info.decrement > speculation_decrement_ && speculation_decrement_ > 0.0;
     result_.history.push_back(info);
     if (progress_) {
       try {
@@ -180,12 +194,13 @@ class ProgressRelay final : public ceres::IterationCallback {
     return 0.5 * (Jf * x).squaredNorm();
   }
 
-  const ModelCost& cost_;
+  ModelCost& cost_;
   const VectorX& theta_;
   double offset_;
   int outer_;
   double tolerance_;
   double decrement_tolerance_;
+  double speculation_decrement_;
   const EstimatorOptions& options_;
   const std::vector<int>& held_;
   int n_held_;                  // parameters that may be held (active_bounds)
@@ -246,17 +261,17 @@ EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& t
   EstimationResult result;
   result.theta0 = theta0;
   VectorX theta = theta0, r;
-  if (!model.residuals(theta, r))
+  ModelCost cost(model, options, scale);
+  if (!cost.evaluate(theta, r))
     throw SimulationError("the model cannot be evaluated at the start values (the simulation diverges)");
-  model.update_noise(theta);
-  if (!model.residuals(theta, r))
+  if (model.update_noise(theta)) cost.invalidate();
+  if (!cost.evaluate(theta, r))
     throw SimulationError("the model cannot be evaluated at the start values (the simulation diverges)");
   result.cost_initial = 0.5 * r.squaredNorm() + model.cost_offset();
   double previous = result.cost_initial;
   result.cost = previous;
 
   std::string last_run;
-  ModelCost cost(model, options, scale);
   for (int outer = 0; outer < options.max_outer_iterations; ++outer) {
     result.outer_iterations = outer + 1;
     ceres::Problem::Options po;

@@ -27,6 +27,12 @@ struct EstimatorOptions {
   // run also ends when a parameter reaches a bound that the gradient pushes
   // it against, so that the next run holds it.
   double decrement_tolerance = 0.0;
+  // A trial point is evaluated together with the model's sensitivities (one
+  // sensitivity run, not a simulation now and a sensitivity run again once
+  // the step is accepted) while the current point's Gauss-Newton decrement
+  // exceeds this: far from the optimum LM's steps are nearly always accepted.
+  // 0: off. The start point always is (its Jacobian is always needed).
+  double speculation_decrement = 0.0;
   VectorX lower, upper;           // bounds on theta; empty = unbounded
   std::vector<std::string> parameter_names;  // for messages and warnings; optional
   std::vector<std::string> output_names;     // likewise, per output channel
@@ -46,7 +52,7 @@ struct IterationInfo {
   double cost = 0.0;   // negative log-likelihood at the current noise covariances
   double step_norm = 0.0;
   bool step_accepted = true;
-  double decrement = NAN;  // Gauss-Newton decrement when decrement_tolerance is on (after accepted steps)
+  double decrement = NAN;  // Gauss-Newton decrement when decrement_tolerance or speculation is on (after accepted steps)
   VectorX theta;
 };
 using ProgressCallback = std::function<void(const IterationInfo&)>;
