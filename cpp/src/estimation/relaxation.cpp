@@ -74,7 +74,8 @@ class ModelCost final : public ceres::CostFunction {
     if (options_.use_sensitivities && model_.jacobian(theta, r, J))
       ok = r.allFinite() && J.allFinite();
     else
-      ok = evaluate(theta, r) && residual_jacobian(model_, clones_, theta, r, options_, scale_, J) && J.allFinite();
+      ok = evaluate(theta, r, false) && residual_jacobian(model_, clones_, theta, r, options_, scale_, J) &&
+           J.allFinite();
     if (ok) {
       last_J_theta_ = theta;
       last_J_r_ = r;
@@ -85,13 +86,14 @@ class ModelCost final : public ceres::CostFunction {
 
   // Ceres evaluates the accepted point twice (without, then with the Jacobian): reuse r.
   // While speculating, r comes with the model's sensitivities, kept for the Jacobian.
-  bool evaluate(const VectorX& theta, VectorX& r) const {
+  bool evaluate(const VectorX& theta, VectorX& r) const { return evaluate(theta, r, speculate); }
+  bool evaluate(const VectorX& theta, VectorX& r, bool with_sensitivities) const {
     if (last_theta_.size() == theta.size() && last_theta_ == theta) {
       r = last_r_;
       return true;
     }
     MatrixX J;
-    if (speculate && options_.use_sensitivities && model_.jacobian(theta, r, J) && r.allFinite() &&
+    if (with_sensitivities && options_.use_sensitivities && model_.jacobian(theta, r, J) && r.allFinite() &&
         J.allFinite()) {
       last_J_theta_ = theta;
       last_J_r_ = r;
