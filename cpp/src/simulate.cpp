@@ -273,9 +273,10 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
   // (of the delayed commands too) and is free to take long steps between.
   std::vector<double> stops = inputs.kinks();
   const double t_end = t_out[t_out.size() - 1];
-  if (sys.actuator && sys.actuator->delay(params) > 0) {
+  const double delay = sys.actuator ? sys.actuator->delay(params) : 0.0;
+  if (delay > 0) {
     const size_t n = stops.size();
-    for (size_t i = 0; i < n; ++i) stops.push_back(stops[i] + sys.actuator->delay(params));
+    for (size_t i = 0; i < n; ++i) stops.push_back(stops[i] + delay);
     std::sort(stops.begin(), stops.end());
   }
   stops.erase(std::remove_if(stops.begin(), stops.end(), [&](double s) { return s <= t_out[0] || s >= t_end; }),

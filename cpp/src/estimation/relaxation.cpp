@@ -129,7 +129,6 @@ class ProgressRelay final : public ceres::IterationCallback {
   ProgressRelay(ModelCost& cost, const VectorX& theta, double offset, int outer, const EstimatorOptions& options,
                 const std::vector<int>& held, int n_held, const ProgressCallback& progress, EstimationResult& result)
       : cost_(cost), theta_(theta), offset_(offset), outer_(outer), tolerance_(0.1 * options.tolerance),
-        decrement_tolerance_(options.decrement_tolerance), speculation_decrement_(options.speculation_decrement),
         options_(options), held_(held), n_held_(n_held),
         progress_(progress), result_(result) {}
 
@@ -144,9 +143,10 @@ class ProgressRelay final : public ceres::IterationCallback {
     info.step_accepted = s.step_is_successful;
     info.theta = theta_;
     const bool moved = s.iteration == 0 || s.step_is_successful;
-    if ((decrement_tolerance_ > 0.0 || speculation_decrement_ > 0.0) && moved) info.decrement = decrement();
+    const double speculation = options_.speculation_decrement;
+    if ((options_.decrement_tolerance > 0.0 || speculation > 0.0) && moved) info.decrement = decrement();
     // After a rejected step LM's model has just been wrong: no speculation until one is accepted.
-    cost_.speculate = moved && info.decrement > speculation_decrement_ && speculation_decrement_ > 0.0;
+    cost_.speculate = moved && speculation > 0.0 && info.decrement > speculation;
     result_.history.push_back(info);
     if (progress_) {
       try {
@@ -164,7 +164,7 @@ class ProgressRelay final : public ceres::IterationCallback {
     // Or when no step can gain more than the decrement tolerance: once the cost's own
     // noise exceeds what is left to gain, LM only tries ever shorter steps that the
     // noise rejects (a diagnosis refit: 15 of 20 iterations).
-    if (info.decrement < decrement_tolerance_ || newly_pinned_) return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    if (info.decrement < options_.decrement_tolerance || newly_pinned_) return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
     return ceres::SOLVER_CONTINUE;
   }
   std::exception_ptr error;
@@ -201,8 +201,6 @@ class ProgressRelay final : public ceres::IterationCallback {
   double offset_;
   int outer_;
   double tolerance_;
-  double decrement_tolerance_;
-  double speculation_decrement_;
   const EstimatorOptions& options_;
   const std::vector<int>& held_;
   int n_held_;                  // parameters that may be held (active_bounds)
