@@ -1,43 +1,49 @@
-"""One diagnosis with all ten candidates (the default effect list) on the 120 s dev_actuator_lag
-train/hold-out pair: wall time with the candidate refits one at a time (max_workers=1; each
-fit's finite differences on two threads) and in parallel (one process per core, one
-finite-difference thread each), their ratio, and each candidate's refit time. The load average
-is printed too: on a shared machine the times say little without it.
+"""Whole `alexcore diagnose` processes on the independent dev pairs, all candidates (the default
+effect list), refits on every available core: one step on dev_actuator_lag (target < 30 s) and the
+stepwise selection on dev_two_effects (target < 60 s). Prints each wall time, its steps, the
+candidates' refit times and the load average (on a shared machine the times say little without it).
     PYTHONPATH=python python3 bench/bench_diagnosis.py
 """
+import json
 import os
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from alexcore.diagnosis import diagnose  # noqa: E402
 from conftest import SHARED  # noqa: E402
 
-PAIR = SHARED / "flight-data/dev/dev_actuator_lag"
-TARGET_S = 60.0
+DEV = SHARED / "flight-data/dev"
+RUNS = [("actuator_lag", ["--max-steps", "1"], 30.0), ("two_effects", [], 60.0)]
 
 
-def timed(max_workers):
-    t0 = time.perf_counter()
-    report = diagnose([f"{PAIR}_train"], [f"{PAIR}_holdout"], max_workers=max_workers, progress=False)
-    return time.perf_counter() - t0, report
+def timed(pair, extra):
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        run = subprocess.run([sys.executable, "-m", "alexcore.cli", "diagnose", "--train", str(DEV / f"dev_{pair}_train"),
+                              "--holdout", str(DEV / f"dev_{pair}_holdout"), "--out", d, *extra],
+                             capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+        if run.returncode:
+            raise SystemExit(f"alexcore diagnose failed on {pair}:\n{run.stderr}")
+        return wall, json.loads((Path(d) / "diagnosis.json").read_text())
 
 
 def main():
-    cores = os.cpu_count()
-    print(f"load average before: {os.getloadavg()[0]:.1f} ({cores} cores)")
-    serial, rs = timed(1)
-    print(f"serial (1 worker): {serial:.1f} s wall, verdict {rs['verdict']['effect']}")
-    parallel, rp = timed(None)
-    print(f"parallel ({cores} workers): {parallel:.1f} s wall, verdict {rp['verdict']['effect']}")
-    print(f"ratio serial/parallel: {serial / parallel:.2f}")
-    times = {c["effect"]: c.get("wall_s") for c in rp["candidates"]}
-    for c in rs["candidates"]:
-        if c.get("wall_s") is not None:
-            print(f"  {c['effect']:<24} refit {c['wall_s']:5.1f} s serial, {times[c['effect']]:5.1f} s in parallel")
+    print(f"load average before: {os.getloadavg()[0]:.1f} ({len(os.sched_getaffinity(0))} cores)")
+    for pair, extra, target in RUNS:
+        wall, report = timed(pair, extra)
+        v = report["verdict"]
+        print(f"{pair} {' '.join(extra) or '(stepwise)'}: {wall:.1f} s whole process, {len(report['steps'])} step(s), "
+              f"verdict {', '.join(e['effect'] for e in v['effects']) or 'none'}"
+              f"{' (unexplained)' if v['unexplained'] else ''}")
+        for s in report["steps"]:
+            refits = ", ".join(f"{c['effect']} {c['wall_s']:.1f}" for c in s["candidates"] if c.get("wall_s"))
+            print(f"  step {s['step']} ({s['effect']}): refits [s] {refits}")
+        print(f"  target < {target:.0f} s: {'met' if wall < target else 'NOT met'}")
     print(f"load average after: {os.getloadavg()[0]:.1f}")
-    print(f"target < {TARGET_S:.0f} s: {'met' if parallel < TARGET_S else 'NOT met'} ({parallel:.1f} s)")
 
 
 if __name__ == "__main__":

@@ -1,115 +1,171 @@
-"""The injected-effect harness: alexcore flies every effect of the library at
-two magnitudes (bench/injected_effects.toml) plus the nominal model, over
-several seeds; the diagnosis judges each train/hold-out pair blind (it is
-never told the effect) and the harness prints the confusion matrix (true
-effect x verdict), the detection rate per magnitude and the false-alarm
-rate (a verdict on a nominal pair), and writes them as JSON and Markdown.
+"""The injected-effect harness: the diagnosis judges train/hold-out pairs blind (never told the
+effect) and the harness compares its verdict with what made the pair, as confusion matrices.
 
-    PYTHONPATH=python python3 bench/bench_injected.py [--seeds 2] [--effects ID,...]
-        [--magnitudes small,large] [--candidates ID,...] [--out DIR]
+Pairs come from
+  * a directory of records made elsewhere (`--dir`, e.g. ../shared/flight-data/dev: every
+    NAME_train / NAME_holdout with NAME_holdout.truth.json), judged first;
+  * alexcore itself (`--magnitudes`, `--seeds`): every effect of bench/injected_effects.toml at its
+    magnitudes, flown on cards A (training) and B (hold-out);
+  * structural errors that no candidate models (`--structural`): alexcore flown with a changed
+    model parameter (canopy mass, line length, rigging angle, Cm0), where the honest verdict is
+    `unexplained` and no effect.
+`--withheld` judges every effect pair once more with its true effects removed from the
+candidates: again the honest verdict is `unexplained`; a named effect is a false attribution.
 
-Cost: one diagnosis per pair (all ten candidates by default); the README's
-table comes from the full run.
+    PYTHONPATH=python python3 bench/bench_injected.py [--dir DIR] [--seeds 0] [--magnitudes small,large]
+        [--structural] [--withheld] [--effects ID,...] [--scheduler ADDRESS] [--out DIR]
 """
 import argparse
 import json
 import sys
 import tempfile
 import time
+import tomllib
 from pathlib import Path
 
 import alexcore as ac
 from alexcore.atomic import atomic_outputs
 from alexcore.diagnosis import ALL_EFFECTS, diagnose
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover
-    import tomli as tomllib
+from alexcore.model import DATA_DIR
 
 CONFIG = tomllib.loads((Path(__file__).with_name("injected_effects.toml")).read_text())
 
 
-def pairs(effects, magnitudes, seeds):
-    """(true effect or None, magnitude, seed, effect spec) of every pair to fly."""
-    out = [(None, "nominal", s, []) for s in range(seeds)]
-    for e in effects:
-        for m in magnitudes:
-            out += [(e, m, s, [{"name": e, "params": CONFIG[m][e]}]) for s in range(seeds)]
+def directory_pairs(d: Path):
+    """(label, truth effects, train stem, hold-out stem) of every pair in d."""
+    out = []
+    for train in sorted(d.glob("*_train.csv")):
+        stem = train.name[:-len("_train.csv")]
+        holdout = d / f"{stem}_holdout"
+        truth = d / f"{stem}_holdout.truth.json"
+        if holdout.with_suffix(".csv").exists() and truth.exists():
+            effects = [e["name"] for e in json.loads(truth.read_text()).get("effects", [])]
+            out.append((stem, effects, d / f"{stem}_train", holdout))
     return out
 
 
-def fly(spec, seed, d: Path):
+def structural_model(change: dict) -> dict:
+    """The built-in model file (as TOML data) with one structural change."""
+    raw = tomllib.loads((DATA_DIR / "alex.toml").read_text())
+    kind = change["kind"]
+    if kind == "body_mass":
+        body = next(b for b in raw["body"] if b["name"] == change["body"])
+        body["mass"] *= change["factor"]
+    elif kind == "frame_origin_scale":   # the canopy frame further down the lines: longer lines
+        frame = raw["frames"][change["frame"]]
+        frame["origin"] = [change["factor"] * x for x in frame["origin"]]
+    elif kind == "frame_rpy_offset_deg":
+        frame = raw["frames"][change["frame"]]
+        frame["rpy_deg"] = [a + b for a, b in zip(frame["rpy_deg"], change["offset"])]
+    elif kind != "parameter":
+        raise ValueError(f"unknown structural change kind '{kind}'")
+    return raw
+
+
+def fly(d: Path, spec=(), seed=0, params=None, model=None):
     paths = []
     for card, k, name in ((CONFIG["train_card"], 0, "train"), (CONFIG["holdout_card"], 1, "holdout")):
-        rec, truth = ac.simulate_record(card, effects=spec, seed=1000 * seed + 2 * k + 1, name=name, progress=None)
+        rec, truth = ac.simulate_record(card, effects=spec, seed=1000 * seed + 2 * k + 1, name=name, progress=None,
+                                        params=params, model_file=model)
         ac.write_simulation(rec, truth, d / name)
         paths.append(d / name)
     return paths
 
 
-def markdown(rows, labels, magnitudes):
-    head = "| true \\ verdict | " + " | ".join(labels) + " |"
-    lines = [head, "|" + "---|" * (len(labels) + 1)]
-    for true in ["nominal"] + [r for r in dict.fromkeys(x["effect"] for x in rows if x["effect"])]:
-        for m in (["nominal"] if true == "nominal" else magnitudes):
-            sel = [x for x in rows if (x["effect"] or "nominal") == true and x["magnitude"] == m]
-            if not sel:
-                continue
-            counts = [sum((x["verdict"] or "null") == v for x in sel) for v in labels]
-            lines.append(f"| {true}{'' if true == 'nominal' else f' ({m})'} | " + " | ".join(
-                str(c) if c else "." for c in counts) + " |")
+def judge(label, source, truth, train, holdout, candidates, a, mode):
+    rep = diagnose([train], [holdout], effects=candidates, progress=False, scheduler=a.scheduler).report
+    v = rep["verdict"]
+    named = [e["effect"] for e in v["effects"]]
+    if mode == "all":
+        correct = sorted(named) == sorted(truth) and (bool(truth) or not v["unexplained"])
+    else:   # withheld or structural: nothing to name, the gap must be reported
+        correct = not named and v["unexplained"]
+    row = {"pair": label, "source": source, "mode": mode, "truth": truth, "verdict": named,
+           "unexplained": v["unexplained"], "shrink": v["shrink"], "remaining_ratio": v["remaining_gap"]["ratio"],
+           "baseline_cost": rep["baseline"]["holdout_cost"], "correct": bool(correct),
+           "false_attributions": [n for n in named if n not in truth],
+           "where": [c["name"] for c in (v.get("where") or rep["where"])["channels"][:3]], "wall_s": rep["wall_s"]}
+    print(f"[{mode}] {label} ({source}): truth {'+'.join(truth) or 'none'}, verdict {'+'.join(named) or 'none'}"
+          f"{' unexplained' if v['unexplained'] else ''}, shrink {v['shrink']:.3f}, remaining "
+          f"{row['remaining_ratio']:.3f} x floor, where {', '.join(row['where'])}: "
+          f"{'ok' if correct else 'WRONG'} ({rep['wall_s']:.0f} s)", file=sys.stderr, flush=True)
+    return row
+
+
+def table(rows, labels):
+    head = "| pair | truth | " + " | ".join(labels) + " | null | unexplained |"
+    lines = [head, "|" + "---|" * (len(labels) + 4)]
+    for r in rows:
+        cells = ["1" if n in r["verdict"] else "." for n in labels]
+        null = "1" if not r["verdict"] and not r["unexplained"] else "."
+        lines.append(f"| {r['pair']} | {'+'.join(r['truth']) or 'none'} | " + " | ".join(cells)
+                     + f" | {null} | {'1' if r['unexplained'] else '.'} |")
     return "\n".join(lines)
 
 
-def summarize(rows, a, effects, magnitudes, candidates, wall_s, final):
-    """Confusion matrix, detection and false-alarm rates of the pairs so far, written whole after
-    every pair (a long run leaves its partial result); printed at the end."""
-    labels = list(dict.fromkeys((candidates or ALL_EFFECTS) + ["null"]))
-    nominal = [x for x in rows if x["effect"] is None]
-    false_alarm = sum(x["verdict"] is not None for x in nominal) / max(len(nominal), 1)
-    def rate(e, m):   # None: not flown yet
-        sel = [x for x in rows if x["effect"] == e and x["magnitude"] == m]
-        return sum(x["verdict"] == e for x in sel) / len(sel) if sel else None
-    detection = {m: {e: rate(e, m) for e in effects} for m in magnitudes}
-    table = markdown(rows, labels, magnitudes)
-    summary = [f"false-alarm rate (verdict on a nominal pair): {false_alarm:.2f} ({len(nominal)} pairs)"]
-    summary += [f"detection rate, {m}: " + ", ".join(f"{e} {r:.2f}" for e, r in det.items() if r is not None)
-                for m, det in detection.items()]
+def summarize(rows, a, wall_s, final):
+    labels = list(ALL_EFFECTS)
+    parts, summary = [], []
+    for source, mode, title in (("independent", "all", "Independent pairs, all candidates"),
+                                ("independent", "withheld", "Independent pairs, the true effects withheld"),
+                                ("alexcore", "all", "alexcore's own pairs, all candidates"),
+                                ("alexcore", "withheld", "alexcore's own pairs, the true effects withheld"),
+                                ("alexcore", "structural", "Structural errors outside the library (alexcore)")):
+        sel = [r for r in rows if r["source"] == source and r["mode"] == mode]
+        if sel:
+            parts.append(f"### {title}\n\n{table(sel, labels)}")
+            summary.append(f"{title}: {sum(r['correct'] for r in sel)} of {len(sel)} as expected, "
+                           f"{sum(len(r['false_attributions']) for r in sel)} false attribution(s)")
     if final:
-        print(table)
+        print("\n\n".join(parts))
         print("\n".join(summary))
     a.out.mkdir(parents=True, exist_ok=True)
     with atomic_outputs(a.out / "injected.json", a.out / "injected.md") as (js, md):
-        js.write_text(json.dumps({"rows": rows, "false_alarm_rate": false_alarm, "detection_rate": detection,
-                                  "seeds": a.seeds, "wall_s": wall_s, "complete": final}, indent=1))
-        md.write_text(table + "\n\n" + "\n".join(f"- {s}" for s in summary) + "\n")
+        js.write_text(json.dumps({"rows": rows, "summary": summary, "wall_s": wall_s, "complete": final}, indent=1))
+        md.write_text("\n\n".join(parts) + "\n\n" + "\n".join(f"- {s}" for s in summary) + "\n")
 
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--seeds", type=int, default=2)
-    p.add_argument("--effects", default=",".join(ALL_EFFECTS))
+    p.add_argument("--dir", type=Path, help="a directory of NAME_train / NAME_holdout pairs with truth files")
+    p.add_argument("--seeds", type=int, default=0, help="alexcore-flown seeds per effect and magnitude")
     p.add_argument("--magnitudes", default="small,large")
-    p.add_argument("--candidates", default=None, help="candidates the diagnosis tests (default: all)")
+    p.add_argument("--effects", default=",".join(ALL_EFFECTS), help="effects alexcore flies")
+    p.add_argument("--structural", action="store_true", help="also fly the structural errors")
+    p.add_argument("--withheld", action="store_true", help="also judge every effect pair without its true effects")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler for the refits")
     p.add_argument("--out", type=Path, default=Path("bench-injected"))
     a = p.parse_args(argv)
-    effects = a.effects.split(",")
-    magnitudes = a.magnitudes.split(",")
-    candidates = a.candidates.split(",") if a.candidates else None
-    todo = pairs(effects, magnitudes, a.seeds)
     rows, t0 = [], time.perf_counter()
-    for k, (effect, mag, seed, spec) in enumerate(todo, 1):
-        with tempfile.TemporaryDirectory() as d:
-            train, holdout = fly(spec, seed, Path(d))
-            rep = diagnose([train], [holdout], effects=candidates, progress=False)
-        v = rep["verdict"]
-        rows.append({"effect": effect, "magnitude": mag, "seed": seed, "verdict": v["effect"], "shrink": v["shrink"],
-                     "baseline_cost": rep["baseline"]["holdout_cost"], "wall_s": rep["wall_s"]})
-        print(f"[{k}/{len(todo)}] {effect or 'nominal'} ({mag}, seed {seed}): verdict {v['effect']}, "
-              f"shrink {v['shrink']:.3f}, baseline cost {rep['baseline']['holdout_cost']:.2f} "
-              f"({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
-        summarize(rows, a, effects, magnitudes, candidates, time.perf_counter() - t0, final=k == len(todo))
+
+    def run(label, source, truth, train, holdout):
+        rows.append(judge(label, source, truth, train, holdout, None, a, "all"))
+        summarize(rows, a, time.perf_counter() - t0, False)
+        if a.withheld and truth:
+            rest = [e for e in ALL_EFFECTS if e not in truth]
+            rows.append(judge(label, source, truth, train, holdout, rest, a, "withheld"))
+            summarize(rows, a, time.perf_counter() - t0, False)
+
+    if a.dir:
+        for label, truth, train, holdout in directory_pairs(a.dir):
+            run(label, "independent", truth, train, holdout)
+    for seed in range(a.seeds):
+        for mag in a.magnitudes.split(","):
+            todo = [(None, {})] + [(e, CONFIG[mag][e]) for e in a.effects.split(",") if e in CONFIG[mag]]
+            for effect, params in todo:
+                with tempfile.TemporaryDirectory() as d:
+                    spec = [{"name": effect, "params": params}] if effect else []
+                    train, holdout = fly(Path(d), spec, seed)
+                    run(f"{effect or 'nominal'} ({mag}, seed {seed})", "alexcore", [effect] if effect else [],
+                        train, holdout)
+    if a.structural:
+        for name, change in CONFIG["structural"].items():
+            with tempfile.TemporaryDirectory() as d:
+                params = {change["parameter"]: change["value"]} if change["kind"] == "parameter" else None
+                train, holdout = fly(Path(d), (), 0, params=params, model=structural_model(change))
+                rows.append(judge(name, "alexcore", [], train, holdout, None, a, "structural"))
+                summarize(rows, a, time.perf_counter() - t0, False)
+    summarize(rows, a, time.perf_counter() - t0, True)
     print(f"wrote {a.out}/injected.json, injected.md ({time.perf_counter() - t0:.0f} s)")
 
 

@@ -1,22 +1,28 @@
-"""The gap diagnosis on dev pairs (train -> hold-out). The truth files are read
-here only to compare; the diagnosis must never open them. Candidates are
-restricted to keep the suite's time: the verdict must pick the true effect
-among process and measurement candidates and turbulence (filter error, which
-must not claim the deterministic effects' misfit), and null on the nominal pair.
-The candidate refits run in a local process pool, or on a Dask cluster with the same result."""
+"""The gap diagnosis on the independent dev pairs (train -> hold-out). The truth files are read
+here only to compare; the diagnosis must never open them. Candidates are restricted to keep the
+suite's time, but always hold process, measurement and turbulence candidates: the verdict must
+name the true effects and nothing else, `unexplained` when the true effect is withheld, and null on
+the nominal pair. Records as they come from a real flight (no video, no maneuver list, a mixed
+set) and the command line are tested on the same pairs."""
 import builtins
 import functools
 import json
+import subprocess
+import sys
+import warnings
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from alexcore import _core
 from alexcore.diagnosis import diagnose
+from alexcore.diagnosis.channels import VIDEO_CHANNELS, ChannelWarning
+from alexcore.records import Record, RecordError, read_record, write_record
 from conftest import SHARED
 
 DEV = SHARED / "flight-data/dev"
-CANDIDATES = ["actuator_lag", "camera_misalignment", "steady_wind", "turbulence"]
+CANDIDATES = ["actuator_lag", "camera_misalignment", "steady_wind", "line_elasticity", "imu_bias", "turbulence"]
 
 
 @pytest.fixture
@@ -44,22 +50,28 @@ def gust_intensities(truth):
     return _core.dryden_scales(w20, truth["parameters"]["h0_agl"] - truth["parameters"]["z0_drop"])["sigma"]
 
 
-PAIRS = ["actuator_lag", "camera_misalignment", "steady_wind", "turbulence", "nominal"]
-EXPECTED = {pair: (truth(pair)["effects"] or [{"name": None}])[0]["name"] for pair in PAIRS}   # before the guard is on
+PAIRS = ["actuator_lag", "camera_misalignment", "steady_wind", "turbulence", "nominal", "two_effects"]
+EXPECTED = {pair: sorted(e["name"] for e in truth(pair)["effects"]) for pair in PAIRS}   # before the guard is on
 GUSTS = gust_intensities(truth("turbulence"))
 
 
+def pair(name):
+    return [DEV / f"dev_{name}_train"], [DEV / f"dev_{name}_holdout"]
+
+
 @functools.cache
-def diagnosed(pair):
+def diagnosed(name, effects=tuple(CANDIDATES)):
     """The local-pool diagnosis of a dev pair, run once for the tests that read it."""
-    return diagnose([DEV / f"dev_{pair}_train"], [DEV / f"dev_{pair}_holdout"], effects=CANDIDATES, progress=False)
+    return diagnose(*pair(name), effects=list(effects), progress=False).report
 
 
-@pytest.mark.parametrize("pair", PAIRS)
-def test_verdict_names_the_true_effect(pair, no_truth):
-    report = diagnosed(pair)
-    expected = EXPECTED[pair]
-    assert report["verdict"]["effect"] == expected
+@pytest.mark.parametrize("name", PAIRS)
+def test_verdict_names_the_true_effects_and_nothing_else(name, no_truth):
+    report = diagnosed(name)
+    expected = EXPECTED[name]
+    v = report["verdict"]
+    assert sorted(e["effect"] for e in v["effects"]) == expected
+    assert v["effect"] == (v["effects"][0]["effect"] if expected else None)
     for key in ("channels", "segments", "bands"):
         shares = [d["share"] for d in report["where"][key]]
         assert abs(sum(shares) - 1.0) < 1e-9 and shares == sorted(shares, reverse=True)
@@ -68,29 +80,135 @@ def test_verdict_names_the_true_effect(pair, no_truth):
     for c in cands:
         assert c["holdout_cost"] is not None, (c["effect"], c.get("error"))
         assert abs(c["shrink"] - (1 - c["holdout_cost"] / report["baseline"]["holdout_cost"])) < 1e-12
+    # The cumulative shrink is against the baseline, each step's against the step before.
+    cost = report["baseline"]["holdout_cost"]
+    for e, s in zip(v["effects"], report["steps"]):
+        assert abs(e["step_shrink"] - (1 - s["gap"]["cost"] / cost)) < 1e-9
+        cost = s["gap"]["cost"]
+        assert abs(e["shrink"] - (1 - cost / report["baseline"]["holdout_cost"])) < 1e-9
+    assert abs(v["shrink"] - (1 - v["remaining_cost"] / report["baseline"]["holdout_cost"])) < 1e-12
     if expected:
-        top = cands[0]
-        assert top["effect"] == expected and top["significant"] and top["shrink"] > 0.5
-        if expected == "steady_wind":   # 4 m/s from 270 deg: blowing east
-            wind = top["params"]
+        assert v["shrink"] > 0.5
+        assert not v["unexplained"], v["remaining_gap"]
+        first = v["effects"][0]
+        if first["effect"] == "steady_wind" and name == "steady_wind":   # 4 m/s from 270 deg: blowing east
+            wind = first["params"]
             assert abs(wind["east_ms"]["value"] - 4.0) < 0.5 and abs(wind["north_ms"]["value"]) < 0.5
-        if expected == "turbulence":    # light: 0.77 m/s in each component; measured 0.83, 0.89, 0.79
+        if first["effect"] == "turbulence":    # light: 0.77 m/s in each component
             for g, sigma in zip("uvw", GUSTS):
-                assert 1 / 1.5 < top["params"][f"sigma_{g}_ms"]["value"] / sigma < 1.5
-        turbulence = next(c for c in cands if c["effect"] == "turbulence")
-        assert turbulence["significant"] == (expected == "turbulence")
+                assert 1 / 1.5 < first["params"][f"sigma_{g}_ms"]["value"] / sigma < 1.5
     else:
-        assert not any(c["significant"] for c in cands)
+        assert not v["unexplained"] and v["remaining_gap"]["ratio"] < 1.05
         assert report["baseline"]["holdout_cost"] < 1.5   # a well-modelled flight: the noise level
+
+
+@pytest.mark.parametrize("name", ["steady_wind", "actuator_lag"])
+def test_a_withheld_effect_is_unexplained_not_another_name(name, no_truth):
+    report = diagnosed(name, tuple(c for c in CANDIDATES if c != name))
+    v = report["verdict"]
+    assert v["effects"] == [] and v["effect"] is None
+    assert v["unexplained"] and v["remaining_gap"]["ratio_lower"] > 1.0
+    shares = {c["name"]: c["share"] for c in v["where"]["channels"]}
+    expected_channels = {"steady_wind": {"vn", "ve"}, "actuator_lag": {"psi_rel", "r", "ym", "p", "phi", "u1", "v1",
+                                                                        "u2", "v2", "u3", "v3", "u4", "v4"}}[name]
+    assert sum(shares[c] for c in expected_channels if c in shares) > 0.5
+
+
+def _stripped(src: Path, dest: Path, video=True, maneuvers=True, noise_drop=()) -> Path:
+    """A copy of a dev record as a real flight may come: without the video (columns, camera,
+    markers), without its maneuver list, or with channels missing from noise_std."""
+    rec = read_record(src)
+    data, meta = rec.data.copy(), json.loads(json.dumps(rec.meta))
+    if not video:
+        data = data.drop(columns=[c for c in VIDEO_CHANNELS if c in data.columns])
+        for key in ("camera", "markers_canopy_m"):
+            meta.pop(key, None)
+        meta["noise_std"] = {k: v for k, v in meta["noise_std"].items() if k not in VIDEO_CHANNELS}
+        meta["channel_rate_hz"] = {k: v for k, v in meta.get("channel_rate_hz", {}).items() if k not in VIDEO_CHANNELS}
+    if not maneuvers:
+        meta.pop("maneuvers", None)
+    for c in noise_drop:
+        meta["noise_std"].pop(c)
+    write_record(Record(data, meta), dest)
+    return dest
+
+
+def test_a_gps_imu_record_without_maneuvers_is_diagnosable(tmp_path, no_truth):
+    train, holdout = pair("steady_wind")
+    t = _stripped(train[0], tmp_path / "train", video=False, maneuvers=False)
+    h = _stripped(holdout[0], tmp_path / "holdout", video=False, maneuvers=False)
+    report = diagnose([t], [h], effects=["camera_misalignment", "steady_wind", "imu_bias"], progress=False).report
+    assert not set(report["channels"]) & set(VIDEO_CHANNELS)
+    assert set(report["skipped_candidates"]) == {"camera_misalignment"}
+    assert [e["effect"] for e in report["verdict"]["effects"]] == ["steady_wind"]
+    assert report["noise_floor"]["blocks"].startswith("windows of")   # fixed blocks from the autocorrelation
+    assert len(report["where"]["segments"]) >= 8
+
+
+def test_a_mixed_set_is_judged_on_the_channels_it_shares(tmp_path):
+    train, holdout = pair("nominal")
+    h = _stripped(holdout[0], tmp_path / "holdout", video=False)
+    report = diagnose(train, [h], effects=["camera_misalignment", "steady_wind"], progress=False).report
+    assert set(report["channels"]) == {"p", "q", "r", "ax", "ay", "az", "phi", "theta", "vn", "ve", "vd"}
+    assert report["verdict"]["effects"] == [] and not report["verdict"]["unexplained"]
+
+
+def test_records_that_share_no_judged_channel_get_an_error_naming_both(tmp_path):
+    train, holdout = pair("nominal")
+    t = _stripped(train[0], tmp_path / "train", noise_drop=["p", "q", "r", "ax", "ay", "az", "phi", "theta"])
+    h = _stripped(holdout[0], tmp_path / "holdout", video=False, noise_drop=["vn", "ve", "vd"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ChannelWarning)
+        with pytest.raises(RecordError, match="share no channel") as e:
+            diagnose([t], [h], effects=["steady_wind"], progress=False)
+    assert "train" in str(e.value) and "holdout" in str(e.value)
+
+
+def test_a_channel_without_noise_std_is_skipped_with_a_warning_or_an_error_when_asked_for(tmp_path):
+    from alexcore.diagnosis.channels import judged_channels
+    train, holdout = pair("nominal")
+    t = read_record(_stripped(train[0], tmp_path / "train", noise_drop=["ay"]))
+    h = read_record(holdout[0])
+    with pytest.warns(ChannelWarning, match="'ay'"):
+        channels = judged_channels([t], [h])
+    assert "ay" not in channels and "ax" in channels
+    with pytest.raises(RecordError, match="noise_std.*'ay'"):
+        judged_channels([t], [h], ["p", "ay"])
+    with pytest.raises(ValueError, match="unknown channel"):
+        judged_channels([t], [h], ["p", "nope"])
+
+
+def test_the_command_writes_the_report_and_the_json(tmp_path):
+    train, holdout = pair("actuator_lag")
+    out = tmp_path / "diag"
+    run = subprocess.run([sys.executable, "-m", "alexcore.cli", "diagnose", "--train", str(train[0]),
+                          "--holdout", str(holdout[0]), "--effects", "actuator_lag,steady_wind", "--workers", "2",
+                          "--out", str(out)], capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    assert "verdict: actuator_lag" in run.stdout
+    report = json.loads((out / "diagnosis.json").read_text())
+    assert [e["effect"] for e in report["verdict"]["effects"]] == ["actuator_lag"]
+    page = (out / "report.html").read_text()
+    assert "Step 1: actuator_lag" in page and page.count("data:image/png;base64,") >= 3
+    assert "[diagnose] step 1" in run.stderr   # progress
+
+
+def test_the_command_rejects_bad_options(tmp_path):
+    train, holdout = pair("nominal")
+    for extra, message in ((["--workers", "0"], "--workers"), (["--channels", "p,nope"], "unknown channel")):
+        run = subprocess.run([sys.executable, "-m", "alexcore.cli", "diagnose", "--train", str(train[0]),
+                              "--holdout", str(holdout[0]), "--out", str(tmp_path / "x"), *extra],
+                             capture_output=True, text=True, timeout=300)
+        assert run.returncode == 2 and message in run.stderr, run.stderr
 
 
 def test_dask_scheduler_gives_the_local_result(no_truth):
     from dask.distributed import LocalCluster
-    pair = "actuator_lag"
+    effects = ["actuator_lag", "steady_wind"]
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        report = diagnose([DEV / f"dev_{pair}_train"], [DEV / f"dev_{pair}_holdout"], effects=CANDIDATES,
-                          progress=False, scheduler=cluster.scheduler_address)
-    local = diagnosed(pair)
-    assert report["verdict"]["effect"] == local["verdict"]["effect"]
+        report = diagnose(*pair("actuator_lag"), effects=effects, progress=False,
+                          scheduler=cluster.scheduler_address).report
+    local = diagnose(*pair("actuator_lag"), effects=effects, progress=False).report
+    assert report["verdict"]["effects"] == local["verdict"]["effects"]
     costs = lambda r: {c["effect"]: c["holdout_cost"] for c in r["candidates"]}
     assert costs(report) == pytest.approx(costs(local), rel=1e-9)

@@ -1,4 +1,4 @@
-"""The pieces of the filter-error turbulence judgement (alexcore.turbulence_filter): the C++
+"""The pieces of the filter-error turbulence judgement (alexcore.diagnosis.turbulence): the C++
 Kalman filter against a direct implementation, the Dryden shaping filters against the
 MIL-F-8785C spectra, and the gust inputs of the linearised flight. The judgement on the dev
 records is in test_diagnosis.py."""
@@ -10,7 +10,7 @@ from alexcore import _core
 from alexcore.diagnosis import CONFIG
 from alexcore.flight import Flight
 from alexcore.sensors import dryden_psd, record_meta_template
-from alexcore.turbulence_filter import dryden_filters, flight_linearisation, seen_part
+from alexcore.diagnosis.turbulence import dryden_filters, flight_linearisation, seen_part
 
 
 def reference_filter(Phi, Q, C, R, Y, P0):

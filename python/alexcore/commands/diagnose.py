@@ -1,33 +1,47 @@
-"""alexcore diagnose: where the sim-to-real gap lies and which effect explains it."""
-import json
+"""alexcore diagnose: where the sim-to-real gap lies, which effects explain it, what remains."""
 import sys
 from pathlib import Path
 
 
 def add_parser(sub):
-    p = sub.add_parser("diagnose", help="sim-to-real gap diagnosis: where, which effect, how far it shrinks")
+    p = sub.add_parser("diagnose", help="sim-to-real gap diagnosis: where, which effects, how far it shrinks")
     p.add_argument("--train", nargs="+", required=True, help="training records")
     p.add_argument("--holdout", nargs="+", required=True, help="hold-out records")
     p.add_argument("--effects", help="comma-separated candidate effects (default: all of the library)")
+    p.add_argument("--channels", help="comma-separated channels to judge (default: those of data/diagnosis.toml "
+                                      "that every record carries with a noise_std)")
+    p.add_argument("--max-steps", type=int, help="effects added at most (default: data/diagnosis.toml)")
+    p.add_argument("--workers", type=int, help="local refit processes (default: one per available core)")
     p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="run the candidate refits on this Dask scheduler (default: local processes, one per core)")
+                   help="run the candidate refits on this Dask scheduler (default: local processes)")
     p.add_argument("--out", required=True, help="output directory: diagnosis.json, report.html")
     p.set_defaults(func=run)
 
 
+def _names(text):
+    return [e for e in text.split(",") if e] if text else None
+
+
 def run(args):
     from ..atomic import atomic_outputs
-    from ..diagnosis import CONFIG, diagnose
-    from ..diagnosis_report import write_html
-    effects = [e for e in args.effects.split(",") if e] if args.effects else None
-    report = diagnose(args.train, args.holdout, effects=effects, scheduler=args.scheduler)
+    from ..diagnosis import diagnose
+    from ..diagnosis.report import write_html
+    for opt, value in (("--workers", args.workers), ("--max-steps", args.max_steps)):
+        if value is not None and value < 1:
+            raise ValueError(f"{opt} must be at least 1, not {value}")
     out = Path(args.out)
+    if not args.out or (out.exists() and not out.is_dir()):
+        raise ValueError(f"--out must name a directory, not {args.out!r}")
     out.mkdir(parents=True, exist_ok=True)
+    result = diagnose(args.train, args.holdout, effects=_names(args.effects), channels=_names(args.channels),
+                      scheduler=args.scheduler, max_workers=args.workers, max_steps=args.max_steps)
     with atomic_outputs(out / "diagnosis.json", out / "report.html") as (js, page):
-        write_html(report, page, list(CONFIG["channels"]))
-        js.write_text(json.dumps({k: v for k, v in report.items() if not k.startswith("_")}, indent=1))
-    v = report["verdict"]
-    print(f"verdict: {v['effect']} (hold-out cost shrinks by {100 * v['shrink']:.1f} %)")
-    for c in report["candidates"]:
+        write_html(result, page)
+        js.write_text(result.to_json())
+    v = result.report["verdict"]
+    named = ", ".join(f"{e['effect']} ({100 * e['step_shrink']:.1f} %)" for e in v["effects"]) or "none"
+    print(f"verdict: {named}; hold-out cost shrinks by {100 * v['shrink']:.1f} % in all"
+          f"{'; a gap remains unexplained' if v['unexplained'] else ''}")
+    for c in result.report["candidates"]:
         print(f"  {c['effect']:<24} shrink {c['shrink']:+.3f}  {'significant' if c['significant'] else ''}")
     print(f"wrote {out / 'diagnosis.json'} and {out / 'report.html'}", file=sys.stderr)

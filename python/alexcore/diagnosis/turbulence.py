@@ -24,9 +24,9 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import minimize
 
-from . import _core
-from .flight import GUSTS, Flight
-from .sensors import SENSOR_CHANNELS, sensor_config
+from .. import _core
+from ..flight import GUSTS, Flight
+from ..sensors import SENSOR_CHANNELS, sensor_config
 
 GUST_NAMES = ("u", "v", "w")
 
@@ -64,7 +64,7 @@ def dryden_filters(T) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return F, G, H
 
 
-def flight_linearisation(flight: Flight, trim, record_meta: dict, channels, step: float):
+def flight_linearisation(flight: Flight, trim, record_meta: dict, channels, step: float, sensor_effects=()):
     """A, B (state x = [y; y'] of alexcore.modes / equilibrium.hpp; the gust inputs) and C, D (the
     channels from x and from the gusts) about a trim. The specific forces see the gusts directly (D)."""
     system, model = flight.system, flight.system.model
@@ -77,7 +77,7 @@ def flight_linearisation(flight: Flight, trim, record_meta: dict, channels, step
     u0 = np.zeros(len(names))
     u0[names.index("delta_l")], u0[names.index("delta_r")] = trim.delta_l, trim.delta_r
     gust = [names.index(g) for g in GUSTS]
-    cfg = sensor_config(flight.description, record_meta)
+    cfg = sensor_config(flight.description, record_meta, sensor_effects)
     data = model.create_data()
     rows = [SENSOR_CHANNELS.index(c) for c in channels]
 
@@ -103,11 +103,12 @@ def seen_part(A, B, C, D):
     return keep.T @ A @ keep, keep.T @ B, C @ keep, D
 
 
-def residual_model(flight: Flight, trim, record_meta: dict, channels, dt: float, step: float) -> ResidualModel:
+def residual_model(flight: Flight, trim, record_meta: dict, channels, dt: float, step: float,
+                   sensor_effects=()) -> ResidualModel:
     """The flight dynamics about the trim driven by Dryden gusts, seen in the channels, discretised
     exactly over dt (Van Loan), the unseen states dropped (seen_part). Gusts start stationary, the
     airframe at trim (as the nominal simulation does)."""
-    A, B, C, D = seen_part(*flight_linearisation(flight, trim, record_meta, channels, step))
+    A, B, C, D = seen_part(*flight_linearisation(flight, trim, record_meta, channels, step, sensor_effects))
     scales = _core.dryden_scales(1.0, flight.altitude(trim))
     Fg, Gg, Hg = dryden_filters(np.asarray(scales["length"]) / trim.airspeed)
     nx, n = len(A), len(A) + len(Fg)
@@ -135,7 +136,7 @@ def _heading_turn(psi, channels, E, back: bool = False) -> np.ndarray:
     return E
 
 
-def _record_problem(flight, trim, rec, M, Y, channels, step):
+def _record_problem(flight, trim, rec, M, Y, channels, step, sensor_effects):
     """(residual model, residuals in heading axes, noise variances) of one record."""
     if ("vn" in channels) != ("ve" in channels):
         raise ValueError("the filter-error turbulence judgement needs both vn and ve, or neither")
@@ -144,7 +145,7 @@ def _record_problem(flight, trim, rec, M, Y, channels, step):
                          f"differ; turning them into heading axes needs them equal")
     R = np.array([rec.noise_std[c] ** 2 for c in channels])
     E = _heading_turn(rec.channel("psi"), channels, M - Y)
-    return residual_model(flight, trim, rec.meta, channels, 1.0 / float(rec.rate_hz), step), E, R
+    return residual_model(flight, trim, rec.meta, channels, 1.0 / float(rec.rate_hz), step, sensor_effects), E, R
 
 
 def fit_gust_intensities(problems, start: float, bounds, ftol: float, hessian_step: float):
@@ -191,22 +192,23 @@ def _whiteness(rec, series, channels, max_lag) -> list:
     return out
 
 
-def judge_turbulence(fitted: dict, train_runs, holdout_runs, channels, config: dict) -> tuple[list, dict]:
-    """The filter-error judgement: gust intensities fitted on the training residuals, the hold-out
+def judge_turbulence(flight: Flight, sensor_effects, train_runs, holdout_runs, channels,
+                     config: dict) -> tuple[list, dict]:
+    """The filter-error judgement about the flight's trim (the model so far: its fitted parameters and
+    effects; sensor_effects with their values): gust intensities fitted on the training residuals, the hold-out
     residuals filtered with them. Returns the hold-out runs [(record, measured, one-step prediction)]
     (their residuals are the innovations, in north/east again) and what the candidate reports:
     params, normalised innovation squared (NIS: innovations over their predicted variance; ~1 when
     the gust model accounts for the misfit), whiteness of innovations against residuals."""
     channels = list(channels)
-    flight = Flight.build(params=fitted)
     trim = flight.trim()
     step = float(config["difference_step"])
-    train = [_record_problem(flight, trim, rec, M, Y, channels, step) for rec, M, Y in train_runs]
+    train = [_record_problem(flight, trim, rec, M, Y, channels, step, sensor_effects) for rec, M, Y in train_runs]
     sigma, std, res = fit_gust_intensities(train, float(config["sigma_start_ms"]), config["sigma_bounds_ms"],
                                            float(config["ftol"]), float(config["hessian_step"]))
     runs, nis, q_res, q_inn = [], [], np.zeros(len(channels)), np.zeros(len(channels))
     for rec, M, Y in holdout_runs:
-        model, E, R = _record_problem(flight, trim, rec, M, Y, channels, step)
+        model, E, R = _record_problem(flight, trim, rec, M, Y, channels, step, sensor_effects)
         f = model.innovations(sigma, E, R)
         nis.append(f["innovations"] ** 2 / f["innovation_variance"])
         nu = _heading_turn(rec.channel("psi"), channels, f["innovations"], back=True)

@@ -1,0 +1,165 @@
+"""One candidate of one step: its effect switched on on top of the effects selected so far, the
+parameters of all of them and the nominal ones refitted on the training records, the hold-out
+records flown; then judged against the step's model on the hold-out records only. Turbulence, process
+noise, is judged instead by the filter-error method (turbulence.py) about the step's model."""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..effects import LIBRARY
+from ..fitting import SENSOR_PARAMETERS, fit_records, simulate_records
+from ..flight import MEASUREMENT_EFFECTS, Flight
+from . import statistics as st
+from .settings import ALL_EFFECTS, CONFIG
+from .turbulence import judge_turbulence
+
+
+@dataclass
+class Model:
+    """The model of one step: the effects selected so far, every fitted value and its std, and the
+    training and hold-out runs [(record, measured, simulated)] it gives."""
+    effects: list[str]
+    fitted: dict
+    std: dict
+    train: list
+    holdout: list
+    z: list = field(default_factory=list)   # hold-out z2, set by the caller
+
+
+def _fixed(effects) -> dict:
+    out = {}
+    for name in effects:
+        out.update(CONFIG["candidates"][name].get("fixed", {}))
+    return out
+
+
+def effect_specs(effects, fitted=None) -> list[dict]:
+    """{"name", "params"} of the effects; measurement effects carry their fitted values (the sensor
+    model takes them from here), process effects read theirs from the parameter vector."""
+    fitted = fitted or {}
+    out = []
+    for name in effects:
+        params = {k.split(".", 1)[1]: v for k, v in fitted.items() if k.startswith(name + ".")} \
+            if name in MEASUREMENT_EFFECTS else {}
+        out.append({"name": name, "params": params})
+    return out
+
+
+def flight_of(effects, fitted=None) -> Flight:
+    """The flight model with the process effects switched on and the fitted system values set."""
+    process = [e for e in effects if e not in MEASUREMENT_EFFECTS and e != "turbulence"]
+    system = {k: v for k, v in (fitted or {}).items() if k not in SENSOR_PARAMETERS}
+    return Flight.build(effects=effect_specs(process), params={**_fixed(effects), **system})
+
+
+def refit(name, model_effects, train, holdout, start, channels, n_threads):
+    """Worker: candidate `name` on top of `model_effects`, all their parameters and the nominal ones
+    fitted from `start` (the step's values). Top level with picklable arguments (local pool or Dask)."""
+    t0 = time.perf_counter()
+    effects = list(model_effects) + [name]
+    params = list(CONFIG["nominal_parameters"])
+    bounds, first = {}, {}
+    for e in effects:
+        cand = CONFIG["candidates"][e]
+        params += list(cand["params"])
+        first.update(cand["params"])
+        bounds.update({k: tuple(v) for k, v in cand.get("bounds", {}).items()})
+    specs = effect_specs(effects)
+    fit = fit_records(train, params=params, channels=channels, effects=specs,
+                      start={**_fixed(effects), **first, **start}, bounds=bounds,
+                      max_iterations=CONFIG["max_iterations"], progress=False, noise="record", n_threads=n_threads)
+    flight = flight_of(effects)
+    fitted = fit.fitted_values
+    return {"fitted": fitted, "std": {n: p.std for n, p in fit.result.parameters.items()},
+            "holdout": [Y for _, _, Y in simulate_records(flight, holdout, fitted, channels, specs)],
+            "train": [Y for _, _, Y in simulate_records(flight, train, fitted, channels, specs)],
+            "wall_s": time.perf_counter() - t0}
+
+
+def implausible(name, fitted, std) -> list[str]:
+    """The candidate's fitted parameters outside their plausible range (effects.toml's, or the
+    candidate's `plausible` in diagnosis.toml), widened by range_widening of its width and by
+    range_std standard deviations; for magnitude ranges only the upper end counts (a small bias is
+    a small effect, not an implausible one)."""
+    cfg = CONFIG["attribution"]
+    out = []
+    for key in CONFIG["candidates"][name]["params"]:
+        effect, p = key.split(".", 1)
+        spec = LIBRARY[effect]["params"].get(p, {})
+        lo, hi = CONFIG["candidates"][name].get("plausible", {}).get(key, spec.get("range", (-np.inf, np.inf)))
+        pad = cfg["range_widening"] * (hi - lo) + cfg["range_std"] * min(std.get(key, 0.0), abs(hi - lo))
+        v = fitted[key]
+        if spec.get("magnitude"):
+            bad = abs(v) > hi + pad
+        else:
+            bad = not (lo - pad <= v <= hi + pad)
+        if bad:
+            out.append(f"{key} = {v:.4g} (plausible {lo:g} to {hi:g})")
+    return out
+
+
+def judge(name, out, model: Model, blks, floors, channels) -> tuple[dict, Model]:
+    """The candidate's entry against the step's model, and the model it would make."""
+    sig = CONFIG["significance"]
+    runs = [(rec, M, Y) for (rec, M, _), Y in zip(model.holdout, out["holdout"])]
+    train = [(rec, M, Y) for (rec, M, _), Y in zip(model.train, out["train"])]
+    z = st.z2(runs, channels)
+    J, J0 = st.cost(z), st.cost(model.z)
+    rng = np.random.default_rng([sig["seed"], ALL_EFFECTS.index(name), len(model.effects)])
+    lower = st.improvement_lower(blks, model.z, z, rng)
+    fitted = out["fitted"]
+    bad = implausible(name, fitted, out["std"])
+    entry = {
+        "effect": name, "holdout_cost": J, "step_shrink": 1.0 - J / J0,
+        "significant": bool(1.0 - J / J0 >= sig["min_shrink"] and lower > 0.0), "bootstrap_lower": lower,
+        "plausible": not bad, "implausible": bad,
+        "params": {k.split(".", 1)[1]: {"value": fitted[k], "std": out["std"][k]}
+                   for k in CONFIG["candidates"][name]["params"]},
+        "masking_sigma": {n: (fitted[n] - model.fitted[n]) / max(model.std.get(n, 0.0), 1e-300)
+                          for n in CONFIG["nominal_parameters"]},
+        "channel_step_shrink": dict(zip(channels, map(float, 1.0 - st.channel_costs(z) / st.channel_costs(model.z)))),
+        "wall_s": out["wall_s"]}
+    new = Model(model.effects + [name], fitted, out["std"], train, runs, z)
+    return entry, new
+
+
+def failed(name, error) -> dict:
+    return {"effect": name, "holdout_cost": None, "step_shrink": 0.0, "significant": False, "plausible": False,
+            "params": {}, "error": str(error)}
+
+
+def turbulence(model: Model, blks, channels, say) -> tuple[dict, Model | None]:
+    """Turbulence on top of the step's model, by the filter-error method: the hold-out innovations
+    take the place of a refit's residuals in the cost and the bootstrap. Consistent (the gust model,
+    not a deterministic error, accounts for what the filter absorbs) when the step's hold-out
+    residual is not a repeatable response to the inputs: input_driven_share below
+    max_input_driven (statistics.input_driven_share)."""
+    t0 = time.perf_counter()
+    sig, tcfg = CONFIG["significance"], CONFIG["candidates"]["turbulence"]
+    rng = np.random.default_rng([sig["seed"], ALL_EFFECTS.index("turbulence"), len(model.effects)])
+    sensor_effects = [e for e in effect_specs(model.effects, model.fitted) if e["name"] in MEASUREMENT_EFFECTS]
+    try:
+        runs, info = judge_turbulence(flight_of(model.effects, model.fitted), sensor_effects, model.train,
+                                      model.holdout, channels, tcfg)
+    except (RuntimeError, ValueError) as e:
+        say(f"turbulence: filter error failed ({e}); not significant")
+        return failed("turbulence", e), None
+    z = st.z2(runs, channels)
+    J, J0 = st.cost(z), st.cost(model.z)
+    lower = st.improvement_lower(blks, model.z, z, rng)
+    driven = st.input_driven_share(model.train, model.holdout, channels)
+    consistent = driven["share"] <= tcfg["max_input_driven"]
+    significant = bool(1.0 - J / J0 >= sig["min_shrink"] and lower > 0.0)
+    say(f"turbulence: hold-out cost {J:.4f}, step shrink {1.0 - J / J0:+.3f}, input-driven share of the residual "
+        f"{driven['share']:.2f}, normalised innovation squared {info['normalised_innovation_squared']:.2f}: "
+        f"{'significant' if significant and consistent else 'not significant'} ({time.perf_counter() - t0:.1f} s)")
+    entry = {"effect": "turbulence", "holdout_cost": J, "step_shrink": 1.0 - J / J0,
+             "significant": significant and consistent, "bootstrap_lower": lower, "consistent": bool(consistent),
+             "plausible": True, "input_driven_share": driven["share"],
+             "method": "filter error: Dryden gusts through the flight dynamics linearised about trim, intensities "
+                       "by maximum likelihood on the training residuals, hold-out one-step innovations",
+             **info}
+    return entry, Model(model.effects + ["turbulence"], model.fitted, model.std, model.train, runs, z)

@@ -1,0 +1,170 @@
+"""The diagnosis as a self-contained HTML page (PNG figures inlined as base64): the path from the
+baseline through each added effect to what remains against the noise floor (a cost waterfall),
+where the misfit lies, the candidates of every step, and per step before/after time series and
+residual spectra of the channels that hold the misfit."""
+from __future__ import annotations
+
+import base64
+import html
+import io
+
+import numpy as np
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _png(fig) -> str:
+    plt = _plt()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    plt.close(fig)
+    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode()
+
+
+def _waterfall(report) -> str:
+    """Hold-out cost of the baseline, after each selected (or rejected) step, and the noise floor."""
+    plt = _plt()
+    base = report["baseline"]["holdout_cost"]
+    labels, costs, colours = ["baseline"], [base], ["C0"]
+    for s in report["steps"]:
+        labels.append(f"+ {s['effect']}" + (" (rejected)" if "rejected" in s else ""))
+        costs.append(s["gap"]["cost"])
+        colours.append("0.6" if "rejected" in s else "C2")
+    fig, ax = plt.subplots(figsize=(8, 3.4))
+    x = np.arange(len(costs))
+    tops = [base] + costs[:-1]
+    ax.bar(x[1:], np.array(tops[1:]) - np.array(costs[1:]), bottom=costs[1:], color=colours[1:], width=0.6)
+    ax.bar(x[:1], costs[:1], color=colours[0], width=0.6)
+    for i, c in enumerate(costs):
+        ax.text(x[i], c, f"{c:.3g}", ha="center", va="bottom", fontsize=8)
+    floor = report["verdict"]["remaining_gap"]["noise_floor"]
+    ax.axhline(floor, color="k", ls="--", lw=0.8, label=f"noise floor measured in the residuals ({floor:.3g})")
+    ax.axhline(1.0, color="0.5", ls=":", lw=0.8, label="stated noise_std (1)")
+    ax.set_xticks(x, labels, fontsize=8)
+    ax.set_ylabel("hold-out cost J")
+    ax.set_ylim(0, max(costs) * 1.15)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return _png(fig)
+
+
+def _where_figure(where) -> str:
+    plt = _plt()
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    for ax, key, label in zip(axes, ("channels", "segments", "bands"), ("channel", "maneuver segment", "band [Hz]")):
+        items = where[key][:10]
+        names = [d["name"] if key != "bands" else f"{d['f_lo_hz']:g}-{d['f_hi_hz']:g}" for d in items]
+        ax.barh(range(len(items))[::-1], [d["share"] for d in items], color="C0")
+        ax.set_yticks(range(len(items))[::-1], names, fontsize=8)
+        ax.set_xlabel(f"share of the hold-out misfit ({label})")
+    fig.tight_layout()
+    return _png(fig)
+
+
+def _misfit_channels(runs, channels, n=3) -> list[str]:
+    """The n channels holding most of the noise-normalised misfit of runs."""
+    share = np.zeros(len(channels))
+    for rec, M, Y in runs:
+        sigma = np.array([rec.noise_std[c] for c in channels])
+        share += np.nansum(((M - Y) / sigma) ** 2, axis=0)
+    return [channels[j] for j in np.argsort(-share)[:n]]
+
+
+def _before_after(before, after, label_before, label_after, channels) -> str:
+    """Measured, before and after on the channels where the misfit before lies, and their
+    residual spectra (first hold-out record)."""
+    plt = _plt()
+    show = _misfit_channels(before, channels)
+    rec, M, Y0 = before[0]
+    Y1 = after[0][2]
+    t = rec.t
+    fig, axes = plt.subplots(len(show), 2, figsize=(13, 2.6 * len(show)), squeeze=False)
+    for i, c in enumerate(show):
+        j = channels.index(c)
+        ok = ~np.isnan(M[:, j])
+        ax = axes[i, 0]
+        ax.plot(t[ok], M[ok, j], ".", ms=1, color="0.5", label="measured")
+        ax.plot(t, Y0[:, j], lw=0.9, color="C0", label=label_before)
+        ax.plot(t, Y1[:, j], lw=0.9, color="C1", label=label_after)
+        ax.set_ylabel(c)
+        ax = axes[i, 1]
+        for k, (Y, name) in enumerate(((Y0, label_before), (Y1, label_after))):
+            e = M[:, j] - Y[:, j]
+            idx = np.arange(len(e))
+            e = np.interp(idx, idx[ok], e[ok])
+            f = np.fft.rfftfreq(len(e), t[1] - t[0])
+            ax.loglog(f[1:], np.abs(np.fft.rfft(e - e.mean()))[1:] ** 2 + 1e-30, lw=0.8, color=f"C{k}", label=name)
+        ax.set_ylabel(f"residual spectrum {c}")
+    axes[0, 0].legend(fontsize=7, loc="upper right")
+    axes[0, 1].legend(fontsize=7, loc="lower left")
+    axes[-1, 0].set_xlabel("t [s] (first hold-out record)")
+    axes[-1, 1].set_xlabel("f [Hz]")
+    fig.tight_layout()
+    return _png(fig)
+
+
+def _candidate_rows(cands) -> str:
+    cost = lambda c: "" if c["holdout_cost"] is None else f"{c['holdout_cost']:.4g}"
+    return "".join(
+        f"<tr><td>{html.escape(c['effect'])}</td><td>{cost(c)}</td><td>{c['step_shrink']:+.3f}</td>"
+        f"<td>{'yes' if c['significant'] else 'no'}</td><td>{'yes' if c.get('plausible') else 'no'}</td><td>"
+        + html.escape(", ".join(f"{k} = {p['value']:.4g} ± {p['std']:.2g}" for k, p in c.get("params", {}).items()))
+        + "</td><td>" + html.escape(c.get("error", "") or "; ".join(c.get("implausible", []))) + "</td></tr>"
+        for c in cands)
+
+
+def _verdict_text(report) -> str:
+    v = report["verdict"]
+    named = ", then ".join(f"{e['effect']} (cumulative shrink {100 * e['shrink']:.1f} %)" for e in v["effects"])
+    gap = v["remaining_gap"]
+    text = (f"<b>Effects:</b> {html.escape(named) or 'none'}. Hold-out cost {report['baseline']['holdout_cost']:.4g} → "
+            f"{v['remaining_cost']:.4g} ({100 * v['shrink']:.1f} % less); the noise floor measured in the residuals is "
+            f"{gap['noise_floor']:.4g}, the remaining cost {gap['ratio']:.3f} × it (lower bootstrap bound "
+            f"{gap['ratio_lower']:.3f}). ")
+    if v["unexplained"]:
+        text += "<b>A gap remains that no candidate of the library explains.</b>"
+    return text
+
+
+def write_html(diagnosis, path) -> None:
+    report, series, channels = diagnosis.report, diagnosis.series, diagnosis.channels
+    steps_html = ""
+    keys = list(series)
+    for i, s in enumerate(report["steps"]):
+        before, after = keys[i], keys[i + 1]
+        status = f" — rejected: {html.escape(s['rejected'])}" if "rejected" in s else ""
+        steps_html += (f"<h3>Step {s['step']}: {html.escape(s['effect'])} (step shrink {s['step_shrink']:+.3f}){status}</h3>"
+                       f"<table><tr><th>candidate</th><th>hold-out cost</th><th>step shrink</th><th>significant</th>"
+                       f"<th>plausible</th><th>fitted</th><th>note</th></tr>{_candidate_rows(s['candidates'])}</table>"
+                       f"<img src=\"{_before_after(series[before], series[after], before, after, channels)}\" width=\"100%\">")
+    if not report["steps"]:
+        steps_html = ("<p>No candidate is significant.</p><table><tr><th>candidate</th><th>hold-out cost</th>"
+                      "<th>step shrink</th><th>significant</th><th>plausible</th><th>fitted</th><th>note</th></tr>"
+                      f"{_candidate_rows(report['candidates'])}</table>")
+    remaining = ""
+    if report["verdict"]["unexplained"]:
+        res = report["verdict"]["residuals"]
+        rows = "".join(f"<tr><td>{c}</td><td>{r['lag1_autocorrelation']:.2f}</td><td>{r['input_correlation']:.2f}</td>"
+                       f"<td>{r['character']}</td><td>{report['verdict']['input_driven']['channels'][c]:.2f}</td></tr>"
+                       for c, r in res.items())
+        remaining = (f"<h2>Where the unexplained gap lies</h2><img src=\"{_where_figure(report['verdict']['where'])}\" "
+                     f"width=\"100%\"><table><tr><th>channel</th><th>lag-1 autocorrelation</th><th>correlation with "
+                     f"the asymmetric input</th><th>character</th><th>input-driven share</th></tr>{rows}</table>")
+    skipped = "".join(f"<li>{html.escape(n)}: {html.escape(w)}</li>" for n, w in report["skipped_candidates"].items())
+    page = f"""<!DOCTYPE html><html><head><meta charset="utf-8"><title>alexcore diagnosis</title>
+<style>body{{font-family:sans-serif;max-width:1300px;margin:2em auto}}table{{border-collapse:collapse}}
+td,th{{border:1px solid #ccc;padding:3px 8px;font-size:13px}}</style></head><body>
+<h1>Sim-to-real gap diagnosis</h1>
+<p>{_verdict_text(report)} Judged channels: {', '.join(channels)}. Wall time {report['wall_s']:.0f} s.</p>
+{f'<p>Candidates skipped:</p><ul>{skipped}</ul>' if skipped else ''}
+<h2>From the baseline to what remains</h2><img src="{_waterfall(report)}" width="60%">
+<h2>Where the baseline's misfit lies</h2><img src="{_where_figure(report['where'])}" width="100%">
+<h2>Steps</h2>{steps_html}
+{remaining}
+</body></html>"""
+    path.write_text(page)

@@ -1,0 +1,243 @@
+"""The diagnosis' numbers from hold-out runs [(record, measured M, simulated Y)], M and Y N x channels.
+
+Cost: J = mean over channels and valid samples of z = (M - Y)^2 / sigma^2, sigma the records'
+noise_std (J = 1 when only noise is left, if noise_std is right). Blocks: the hold-out maneuver
+segments, or fixed windows as long as the residuals stay correlated, resampled by the bootstrap so
+that coloured residuals do not make every difference significant. Noise floor: the white part of
+the residuals measured from the data (half the mean square of successive differences), so that the
+test of a remaining gap does not trust noise_std, which is only a prior.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .settings import CONFIG
+
+
+@dataclass(frozen=True)
+class Block:
+    """One resampling block and one 'where' segment: rows [mask] of hold-out record k."""
+    record: int
+    name: str
+    t_start: float
+    t_end: float
+    mask: np.ndarray
+
+
+def z2(runs, channels) -> list[np.ndarray]:
+    """Per record: noise-normalised squared residuals (N x C, NaN where missing)."""
+    return [((M - Y) / _sigma(rec, channels)) ** 2 for rec, M, Y in runs]
+
+
+def _sigma(rec, channels) -> np.ndarray:
+    return np.array([rec.noise_std[c] for c in channels], float)
+
+
+def cost(z) -> float:
+    return float(np.nanmean(np.concatenate([x.ravel() for x in z])))
+
+
+def channel_costs(z) -> np.ndarray:
+    """Mean z per channel over all records."""
+    return np.nanmean(np.vstack(z), axis=0)
+
+
+def _filled(e):
+    """A residual with its missing samples (video dropouts, 25 Hz rows) filled linearly, for spectra."""
+    ok = ~np.isnan(e)
+    idx = np.arange(len(e))
+    return np.interp(idx, idx[ok], e[ok])
+
+
+def decorrelation_s(runs, channels) -> float:
+    """How long the normalised residuals stay correlated: the first lag at which their
+    autocorrelation, averaged over channels by energy, falls below 1/e."""
+    covs, dt = [], None
+    for rec, M, Y in runs:
+        dt = 1.0 / float(rec.rate_hz)
+        E = (M - Y) / _sigma(rec, channels)
+        for j in range(E.shape[1]):
+            if np.isfinite(E[:, j]).sum() < 16:
+                continue
+            e = _filled(E[:, j])
+            e = e - e.mean()
+            covs.append(np.fft.irfft(np.abs(np.fft.rfft(e, 2 * len(e))) ** 2)[:len(e)])   # autocovariance
+    if not covs:
+        return 0.0
+    n = min(len(a) for a in covs)
+    acf = sum(a[:n] for a in covs)   # channels weighted by their energy
+    if acf[0] <= 0:
+        return 0.0
+    below = np.nonzero(acf / acf[0] < np.exp(-1.0))[0]
+    return float((below[0] if below.size else len(acf)) * dt)
+
+
+def blocks(runs, channels) -> list[Block]:
+    """The maneuver segments of records that list them; elsewhere fixed windows of
+    factor x the decorrelation time, within [min_s, record length / min_blocks]."""
+    cfg = CONFIG["blocks"]
+    out, length = [], None
+    for k, (rec, _, _) in enumerate(runs):
+        t = rec.t - rec.t[0]
+        if rec.maneuvers:
+            out += [Block(k, m.name, m.t_start, m.t_end, (t >= m.t_start) & (t < m.t_end)) for m in rec.maneuvers]
+            continue
+        if length is None:
+            length = cfg["factor"] * decorrelation_s(runs, channels)
+        L = float(np.clip(length, cfg["min_s"], max(t[-1] / cfg["min_blocks"], cfg["min_s"])))
+        n = max(1, int(round(L * float(rec.rate_hz))))
+        edges = list(range(0, len(t), n))
+        if len(edges) > 1 and len(t) - edges[-1] < n // 2:   # a short tail joins the block before
+            edges.pop()
+        edges.append(len(t))
+        for a, b in zip(edges[:-1], edges[1:]):
+            mask = np.zeros(len(t), bool)
+            mask[a:b] = True
+            end = float(t[a] + (b - a) / float(rec.rate_hz))
+            out.append(Block(k, f"{t[a]:.0f}-{end:.0f} s", float(t[a]), end, mask))
+    return out
+
+
+def _resampled(blks, num, den, rng):
+    """Bootstrap draws of sum(num) / sum(den) over blocks drawn with replacement."""
+    cfg = CONFIG["significance"]
+    picks = rng.integers(0, len(blks), size=(cfg["bootstrap"], len(blks)))
+    return num[picks].sum(axis=1) / np.maximum(den[picks].sum(axis=1), 1e-300)
+
+
+def improvement_lower(blks, z_before, z_after, rng) -> float:
+    """Lower quantile of the mean hold-out cost improvement per sample, blocks resampled."""
+    num = np.array([np.nansum(z_before[b.record][b.mask]) - np.nansum(z_after[b.record][b.mask]) for b in blks])
+    den = np.array([np.isfinite(z_before[b.record][b.mask]).sum() for b in blks], float)
+    return float(np.quantile(_resampled(blks, num, den, rng), CONFIG["significance"]["quantile"]))
+
+
+def noise_floor(runs, channels) -> list[np.ndarray]:
+    """Per record: each channel's white-noise level in units of noise_std^2, from the data: half
+    the mean square of successive differences of the normalised residual over its valid samples
+    (a slow misfit hardly changes from one sample to the next; the noise does)."""
+    out = []
+    for rec, M, Y in runs:
+        E = (M - Y) / _sigma(rec, channels)
+        f = np.full(E.shape[1], np.nan)
+        for j in range(E.shape[1]):
+            e = E[np.isfinite(E[:, j]), j]
+            if len(e) > 8:
+                f[j] = 0.5 * np.mean(np.diff(e) ** 2)
+        out.append(f)
+    return out
+
+
+def floor_z(z, floors) -> list[np.ndarray]:
+    """The floor as an array shaped like z (NaN where z is missing)."""
+    return [np.where(np.isfinite(zz), f[None, :], np.nan) for zz, f in zip(z, floors)]
+
+
+def remaining_gap(blks, z, floors, rng) -> dict:
+    """Is the hold-out cost still above the noise floor? ratio = sum z / sum floor (1 = noise only),
+    its bootstrap lower quantile, and the channels' own ratios."""
+    fz = floor_z(z, floors)
+    num = np.array([np.nansum(z[b.record][b.mask]) for b in blks])
+    den = np.array([np.nansum(fz[b.record][b.mask]) for b in blks])
+    ratio = float(num.sum() / den.sum())
+    lower = float(np.quantile(_resampled(blks, num, den, rng), CONFIG["significance"]["quantile"]))
+    per = channel_costs(z) / np.nanmean(np.vstack(fz), axis=0)
+    tol = CONFIG["unexplained"]["max_excess"]
+    return {"cost": cost(z), "noise_floor": cost(fz), "ratio": ratio, "ratio_lower": lower,
+            "significant": bool(ratio - 1.0 > tol and lower > 1.0), "channel_ratio": per}
+
+
+def where(runs, z, blks, channels) -> dict:
+    """Shares of the misfit sum(z) by channel, by block (maneuver segment or window) and by band."""
+    total = sum(np.nansum(x) for x in z)
+    ch = [{"name": c, "share": float(sum(np.nansum(x[:, j]) for x in z) / total)} for j, c in enumerate(channels)]
+    segs = [{"name": b.name, "t_start": b.t_start, "t_end": b.t_end, "record": str(runs[b.record][0].name),
+             "share": float(np.nansum(z[b.record][b.mask]) / total)} for b in blks]
+    s = sum(x["share"] for x in segs) or 1.0
+    for x in segs:
+        x["share"] /= s   # samples outside every segment are left out
+    bands_hz = CONFIG["bands_hz"]
+    energy = np.zeros(len(bands_hz))
+    for rec, M, Y in runs:
+        E = (M - Y) / _sigma(rec, channels)
+        for j in range(E.shape[1]):
+            if np.isfinite(E[:, j]).sum() < 16:
+                continue
+            e = _filled(E[:, j])
+            spec = np.abs(np.fft.rfft(e - e.mean())) ** 2
+            f = np.fft.rfftfreq(len(e), 1.0 / float(rec.rate_hz))
+            for b, (lo, hi) in enumerate(bands_hz):
+                energy[b] += spec[(f >= lo) & (f < hi)].sum()
+    energy /= energy.sum() or 1.0
+    bands = [{"f_lo_hz": lo, "f_hi_hz": hi, "share": float(x)} for (lo, hi), x in zip(bands_hz, energy)]
+    key = lambda d: -d["share"]
+    return {"channels": sorted(ch, key=key), "segments": sorted(segs, key=key), "bands": sorted(bands, key=key)}
+
+
+def _input_regressors(rec, lags: np.ndarray) -> np.ndarray:
+    """[1, lagged asymmetric and symmetric strokes]: what a deterministic response to the inputs
+    (a model-structure error in the dynamics) or an offset that repeats from record to record is
+    made of."""
+    dl, dr = rec.channel("delta_l"), rec.channel("delta_r")
+    u = np.column_stack([dr - dl, 0.5 * (dl + dr)])
+    u = u - u[0]
+    cols = [np.ones(len(u))]
+    for k in lags:
+        cols += [np.concatenate([np.zeros(min(k, len(u))), u[:len(u) - k, i]]) for i in range(2)]
+    return np.column_stack(cols)
+
+
+def input_driven_share(train_runs, holdout_runs, channels) -> dict:
+    """How much of the hold-out residual a linear response to the inputs (plus an offset), fitted on
+    the training residuals, predicts: 1 - sum (e - e_hat)^2 / sum e^2 over noise-normalised residuals,
+    per channel and over all. About 0 for process noise and for noise; large for a deterministic
+    misfit in the dynamics that repeats from the training to the hold-out flight."""
+    cfg = CONFIG["residual_character"]
+    rate = float(holdout_runs[0][0].rate_hz)
+    lags = np.arange(0, int(cfg["max_lag_s"] * rate) + 1, max(1, int(cfg["lag_step_s"] * rate)))
+    per, num, den = {}, 0.0, 0.0
+    for j, c in enumerate(channels):
+        X, y = [], []
+        for rec, M, Y in train_runs:
+            e = (M[:, j] - Y[:, j]) / rec.noise_std[c]
+            ok = np.isfinite(e)
+            X.append(_input_regressors(rec, lags)[ok])
+            y.append(e[ok])
+        X, y = np.vstack(X), np.concatenate(y)
+        ridge = cfg["ridge"] * np.trace(X.T @ X) / X.shape[1]
+        beta = np.linalg.solve(X.T @ X + ridge * np.eye(X.shape[1]), X.T @ y)
+        r_num = r_den = 0.0
+        for rec, M, Y in holdout_runs:
+            e = (M[:, j] - Y[:, j]) / rec.noise_std[c]
+            ok = np.isfinite(e)
+            r = e[ok] - _input_regressors(rec, lags)[ok] @ beta
+            r_num += float(r @ r)
+            r_den += float(e[ok] @ e[ok])
+        per[c] = 1.0 - r_num / max(r_den, 1e-300)
+        num, den = num + r_num, den + r_den
+    return {"share": 1.0 - num / max(den, 1e-300), "channels": per}
+
+
+def residual_character(runs, channels) -> dict:
+    """Whiteness and input correlation of the hold-out residuals per channel:
+    correlated with the inputs -> unmodelled dynamics; white -> noise; slow -> bias or wind."""
+    out = {}
+    for j, c in enumerate(channels):
+        es, ua = [], []
+        for rec, M, Y in runs:
+            e = (M[:, j] - Y[:, j]) / rec.noise_std[c]
+            da = rec.channel("delta_r") - rec.channel("delta_l")
+            ok = ~np.isnan(e)
+            es.append(e[ok])
+            ua.append(da[ok])
+        e, u = np.concatenate(es), np.concatenate(ua)
+        e0 = e - e.mean()
+        r1 = float(np.dot(e0[1:], e0[:-1]) / max(np.dot(e0, e0), 1e-300))
+        cu = float(abs(np.corrcoef(e0, u - u.mean())[0, 1])) if np.std(u) > 0 else 0.0
+        mean_share = float(e.mean() ** 2 / max(np.mean(e ** 2), 1e-300))
+        kind = "noise" if abs(r1) < 0.2 else ("bias or slow drift" if mean_share > 0.5 else
+                                            "input-correlated dynamics" if cu > 0.2 else "coloured")
+        out[c] = {"lag1_autocorrelation": r1, "input_correlation": cu, "mean_share": mean_share, "character": kind}
+    return out

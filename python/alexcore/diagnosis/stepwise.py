@@ -1,0 +1,250 @@
+"""The stepwise selection: from the baseline, every remaining candidate refitted on top of the
+effects selected so far and judged on the hold-out records against the step's model; the best
+significant and plausible one is added, until no step is significant or the remaining cost is at
+the noise floor. Deterministic candidates go first; turbulence (process noise, judged by its
+filter) only once none of them is significant, and it ends the selection (its innovations are not
+an output-error residual that a later refit could be judged against). Afterwards every selected
+effect must explain most of the misfit in the channels it claimed at its step, else the selection
+ends before it and the gap is reported as unexplained."""
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..fitting import _records, fit_records, simulate_records
+from ..flight import Flight
+from . import candidates as cd
+from . import statistics as st
+from .channels import applicable, judged_channels
+from .settings import ALL_EFFECTS, CONFIG
+
+
+@dataclass
+class Diagnosis:
+    """The diagnosis: `report` is diagnosis.json; `series` the hold-out runs of the baseline and of
+    each step's model, `channels` the judged channels (for the report's figures)."""
+    report: dict
+    series: dict
+    channels: list[str]
+
+    def to_json(self) -> str:
+        return json.dumps(self.report, indent=1)
+
+
+def _say(msg):
+    print(f"[diagnose] {msg}", file=sys.stderr, flush=True)
+
+
+def available_cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:   # not Linux
+        return os.cpu_count() or 1
+
+
+@contextmanager
+def _executor(scheduler, max_workers, n_tasks):
+    """(a concurrent.futures executor, how many tasks it runs at once): the Dask cluster at the
+    scheduler address, or a local pool of spawned processes (a child forked from a process that
+    ran the C++ core's threads can deadlock)."""
+    if scheduler:
+        try:
+            from dask.distributed import Client
+        except ImportError:
+            raise RuntimeError("--scheduler needs Dask: pip install 'alexcore[dask]'") from None
+        with Client(scheduler) as client:
+            yield client.get_executor(), max(1, min(sum(client.nthreads().values()), n_tasks))
+    else:
+        n = max(1, min(max_workers or available_cores(), n_tasks))
+        with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn")) as pool:
+            yield pool, n
+
+
+def _gap_entry(gap, channels) -> dict:
+    return {"cost": gap["cost"], "noise_floor": gap["noise_floor"], "ratio": gap["ratio"],
+            "ratio_lower": gap["ratio_lower"], "significant": gap["significant"],
+            "channel_ratio": dict(zip(channels, map(float, gap["channel_ratio"])))}
+
+
+def _claimed(before: cd.Model, after: cd.Model, channels) -> list[str]:
+    """The channels a step claims to explain: those with the largest cost improvement, together
+    claim_share of the step's whole improvement."""
+    gain = np.nansum(np.vstack(before.z), axis=0) - np.nansum(np.vstack(after.z), axis=0)
+    if gain.clip(min=0).sum() <= 0:
+        return []
+    order = np.argsort(-gain)
+    share = np.cumsum(gain[order].clip(min=0)) / gain.clip(min=0).sum()
+    n = int(np.searchsorted(share, CONFIG["attribution"]["claim_share"]) + 1)
+    return [channels[j] for j in order[:n]]
+
+
+def _explained(before: cd.Model, final: cd.Model, floors, claimed, channels) -> float:
+    """The share of the claimed channels' excess over the noise floor (before the step) that the
+    final model removes."""
+    idx = [channels.index(c) for c in claimed]
+    fz = st.floor_z(before.z, floors)
+    b = sum(np.nansum(z[:, idx]) for z in before.z) - sum(np.nansum(f[:, idx]) for f in fz)
+    a = sum(np.nansum(z[:, idx]) for z in final.z) - sum(np.nansum(f[:, idx]) for f in fz)
+    return float(1.0 - a / b) if b > 0 else 0.0
+
+
+def _validate(steps, models, floors, channels) -> int:
+    """How many of the selected effects stand: each must remove at least min_explained of the
+    excess in its claimed channels in the final model (turbulence is judged by its consistency)."""
+    final = models[len(steps)]
+    for k, step in enumerate(steps):
+        if step["effect"] == "turbulence":
+            step["claimed_channels"], step["explained"], step["stands"] = [], None, True
+            continue
+        claimed = _claimed(models[k], models[k + 1], channels)
+        step["claimed_channels"] = claimed
+        step["explained"] = _explained(models[k], final, floors, claimed, channels)
+        step["stands"] = bool(step["explained"] >= CONFIG["attribution"]["min_explained"])
+    for k, step in enumerate(steps):
+        if not step["stands"]:
+            return k
+    return len(steps)
+
+
+def _baseline(train, holdout, channels, say) -> tuple[cd.Model, dict]:
+    nominal = list(CONFIG["nominal_parameters"])
+    say(f"baseline: fitting {', '.join(nominal)} to {len(train)} training record(s) on {len(channels)} channels")
+    base = fit_records(train, params=nominal, channels=channels, max_iterations=CONFIG["max_iterations"],
+                       progress=False, noise="record")
+    flight = Flight.build()
+    model = cd.Model([], dict(base.fitted_values), {n: p.std for n, p in base.result.parameters.items()},
+                     simulate_records(flight, train, base.fitted_values, channels),
+                     simulate_records(flight, holdout, base.fitted_values, channels))
+    model.z = st.z2(model.holdout, channels)
+    info = {"holdout_cost": st.cost(model.z), "train_cost": st.cost(st.z2(model.train, channels)),
+            "channel_rms": {c: float(np.sqrt(np.nanmean(np.concatenate([(M - Y)[:, j] ** 2 for _, M, Y in model.holdout]))))
+                            for j, c in enumerate(channels)},
+            "parameters": {n: {"value": e.value, "std": e.std} for n, e in base.result.parameters.items()}}
+    return model, info
+
+
+def _step(k, model, names, with_turbulence, pool, n_parallel, train, holdout, blks, floors, channels, say):
+    """One step's candidate entries (request order) and the models they would make."""
+    n_threads = 1 if n_parallel > 1 else None   # one fit thread each when the fits share the cores
+    futures = {pool.submit(cd.refit, name, model.effects, train, holdout, model.fitted, channels, n_threads): name
+               for name in names}
+    say(f"step {k}: {len(names)} candidate refit(s) on top of {', '.join(model.effects) or 'the baseline'}, "
+        f"{n_parallel} at a time")
+    entries, models = {}, {}
+    try:
+        if with_turbulence:   # the filter runs here while the workers refit
+            entries["turbulence"], models["turbulence"] = cd.turbulence(model, blks, channels, say)
+        for fut in as_completed(futures):
+            name = futures[fut]
+            try:
+                out = fut.result()
+            except Exception as e:   # a failed fit, a lost worker or process: this candidate only
+                say(f"{name}: refit failed ({e}); not significant")
+                entries[name], models[name] = cd.failed(name, e), None
+                continue
+            entries[name], models[name] = cd.judge(name, out, model, blks, floors, channels)
+            e = entries[name]
+            say(f"{name}: hold-out cost {e['holdout_cost']:.4f}, step shrink {e['step_shrink']:+.3f}, "
+                f"{'significant' if e['significant'] else 'not significant'}"
+                f"{'' if e['plausible'] else ', implausible: ' + '; '.join(e['implausible'])} ({e['wall_s']:.1f} s)")
+    finally:
+        for fut in futures:   # on an error here, do not wait for the refits not yet started
+            fut.cancel()
+    order = names + (["turbulence"] if with_turbulence else [])
+    return [entries[n] for n in order], models
+
+
+def diagnose(train, holdout, effects=None, channels=None, progress=True, scheduler=None, max_workers=None,
+             max_steps=None) -> Diagnosis:
+    """Diagnose the gap between the model and the records (paths, stems or Records): the judged
+    channels (default: diagnosis.toml's that every record carries with a noise_std), the candidate
+    effects (default: all that those channels can see), refits in parallel on the Dask cluster at
+    `scheduler` or in a local pool of max_workers processes (None: one per available core)."""
+    say = _say if progress else (lambda m: None)
+    t_start = time.perf_counter()
+    train, holdout = _records(train), _records(holdout)
+    channels = judged_channels(train, holdout, channels)
+    names, skipped = applicable(ALL_EFFECTS if effects is None else list(effects), channels, train + holdout)
+    for name, why in skipped.items():
+        say(f"{name}: skipped ({why})")
+    model, baseline = _baseline(train, holdout, channels, say)
+    blks = st.blocks(model.holdout, channels)
+    floors = st.noise_floor(model.holdout, channels)
+    rng = np.random.default_rng([CONFIG["significance"]["seed"], 99])
+    gap = st.remaining_gap(blks, model.z, floors, rng)
+    say(f"baseline hold-out cost {baseline['holdout_cost']:.4f} (1 = noise only), "
+        f"{gap['ratio']:.3f} x the noise floor measured in the residuals")
+    report = {"channels": channels, "skipped_candidates": skipped, "baseline": baseline,
+              "where": st.where(model.holdout, model.z, blks, channels),
+              "residuals": st.residual_character(model.holdout, channels),
+              "input_driven": st.input_driven_share(model.train, model.holdout, channels),
+              "noise_floor": {"blocks": "maneuver segments" if all(r.maneuvers for r in holdout) else
+                              f"windows of {blks[0].t_end - blks[0].t_start:.1f} s" if blks else "none",
+                              "baseline_gap": _gap_entry(gap, channels)}}
+    models, steps, first_step = [model], [], None
+    max_steps = CONFIG["stepwise"]["max_steps"] if max_steps is None else max_steps
+    deterministic = [n for n in names if n != "turbulence"]
+    with _executor(scheduler, max_workers, max(len(deterministic), 1)) as (pool, n_parallel):
+        for k in range(1, max_steps + 1):
+            remaining = [n for n in deterministic if n not in model.effects]
+            with_turbulence = "turbulence" in names
+            entries, made = _step(k, model, remaining, with_turbulence, pool, n_parallel, train, holdout,
+                                  blks, floors, channels, say)
+            if first_step is None:
+                first_step = entries
+            admissible = [e for e in entries if e["significant"] and e["plausible"] and e["effect"] != "turbulence"]
+            if not admissible and with_turbulence:
+                admissible = [e for e in entries if e["effect"] == "turbulence" and e["significant"]]
+            if not admissible:
+                break
+            best = max(admissible, key=lambda e: e["step_shrink"])
+            model = made[best["effect"]]
+            models.append(model)
+            gap = st.remaining_gap(blks, model.z, floors, rng)
+            steps.append({"step": k, "effect": best["effect"], "step_shrink": best["step_shrink"],
+                          "shrink": 1.0 - st.cost(model.z) / baseline["holdout_cost"],
+                          "params": best["params"], "gap": _gap_entry(gap, channels),
+                          "candidates": sorted(entries, key=lambda c: (not c["significant"], -(c["step_shrink"] or 0)))})
+            say(f"step {k}: {best['effect']} selected (step shrink {best['step_shrink']:+.3f}, cumulative "
+                f"{steps[-1]['shrink']:+.3f}); remaining {gap['ratio']:.3f} x the noise floor")
+            if best["effect"] == "turbulence" or not gap["significant"]:
+                break
+    stand = _validate(steps, models, floors, channels)
+    final = models[stand]
+    gap = st.remaining_gap(blks, final.z, floors, rng)
+    for step in steps[stand:]:
+        step["rejected"] = ("does not explain the misfit of the channels it claims "
+                            f"({', '.join(step['claimed_channels'])}: {100 * (step['explained'] or 0):.0f} % of their "
+                            f"excess over the noise floor removed)") if step is steps[stand] else "after a rejected step"
+    selected = steps[:stand]
+    unexplained = bool(gap["significant"] or stand < len(steps))
+    report["candidates"] = sorted(first_step or [], key=lambda c: (not c["significant"], -(c["step_shrink"] or 0)))
+    for c in report["candidates"]:
+        c["shrink"] = c["step_shrink"]   # the one-step ranking against the baseline
+    report["steps"] = steps
+    report["verdict"] = {
+        "effect": selected[0]["effect"] if selected else None,
+        "shrink": 1.0 - st.cost(final.z) / baseline["holdout_cost"],
+        "effects": [{"effect": s["effect"], "step_shrink": s["step_shrink"], "shrink": s["shrink"],
+                     "params": s["params"]} for s in selected],
+        "unexplained": unexplained, "remaining_cost": st.cost(final.z), "remaining_gap": _gap_entry(gap, channels)}
+    if unexplained:
+        report["verdict"]["where"] = st.where(final.holdout, final.z, blks, channels)
+        report["verdict"]["residuals"] = st.residual_character(final.holdout, channels)
+        report["verdict"]["input_driven"] = st.input_driven_share(final.train, final.holdout, channels)
+    report["wall_s"] = time.perf_counter() - t_start
+    series = {"baseline": models[0].holdout}
+    for s, m in zip(steps, models[1:]):
+        series[f"+ {s['effect']}"] = m.holdout
+    v = report["verdict"]
+    say(f"verdict: {', '.join(e['effect'] for e in v['effects']) or 'none'}"
+        f"{' (a gap remains unexplained)' if unexplained else ''} ({report['wall_s']:.0f} s)")
+    return Diagnosis(report, series, channels)
