@@ -5,7 +5,7 @@ noise, is judged instead by the filter-error method (turbulence.py) about the st
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -26,7 +26,11 @@ class Model:
     std: dict
     train: list
     holdout: list
-    z: list = field(default_factory=list)   # hold-out z2, set by the caller
+    channels: list
+
+    def __post_init__(self):
+        self.z = st.z2(self.holdout, self.channels)
+        self.floors = st.noise_floor(self.holdout, self.channels)   # the white part of what this model leaves
 
 
 def _fixed(effects) -> dict:
@@ -101,12 +105,13 @@ def implausible(name, fitted, std) -> list[str]:
     return out
 
 
-def judge(name, out, model: Model, blks, floors, channels) -> tuple[dict, Model]:
+def judge(name, out, model: Model, blks, channels) -> tuple[dict, Model]:
     """The candidate's entry against the step's model, and the model it would make."""
     sig = CONFIG["significance"]
     runs = [(rec, M, Y) for (rec, M, _), Y in zip(model.holdout, out["holdout"])]
     train = [(rec, M, Y) for (rec, M, _), Y in zip(model.train, out["train"])]
-    z = st.z2(runs, channels)
+    new = Model(model.effects + [name], out["fitted"], out["std"], train, runs, channels)
+    z = new.z
     J, J0 = st.cost(z), st.cost(model.z)
     rng = np.random.default_rng([sig["seed"], ALL_EFFECTS.index(name), len(model.effects)])
     lower = st.improvement_lower(blks, model.z, z, rng)
@@ -122,7 +127,6 @@ def judge(name, out, model: Model, blks, floors, channels) -> tuple[dict, Model]
                           for n in CONFIG["nominal_parameters"]},
         "channel_step_shrink": dict(zip(channels, map(float, 1.0 - st.channel_costs(z) / st.channel_costs(model.z)))),
         "wall_s": out["wall_s"]}
-    new = Model(model.effects + [name], fitted, out["std"], train, runs, z)
     return entry, new
 
 
@@ -147,9 +151,9 @@ def turbulence(model: Model, blks, channels, say) -> tuple[dict, Model | None]:
     except (RuntimeError, ValueError) as e:
         say(f"turbulence: filter error failed ({e}); not significant")
         return failed("turbulence", e), None
-    z = st.z2(runs, channels)
-    J, J0 = st.cost(z), st.cost(model.z)
-    lower = st.improvement_lower(blks, model.z, z, rng)
+    new = Model(model.effects + ["turbulence"], model.fitted, model.std, model.train, runs, channels)
+    J, J0 = st.cost(new.z), st.cost(model.z)
+    lower = st.improvement_lower(blks, model.z, new.z, rng)
     driven = st.input_driven_share(model.train, model.holdout, channels)
     consistent = driven["share"] <= tcfg["max_input_driven"]
     significant = bool(1.0 - J / J0 >= sig["min_shrink"] and lower > 0.0)
@@ -162,4 +166,4 @@ def turbulence(model: Model, blks, channels, say) -> tuple[dict, Model | None]:
              "method": "filter error: Dryden gusts through the flight dynamics linearised about trim, intensities "
                        "by maximum likelihood on the training residuals, hold-out one-step innovations",
              **info}
-    return entry, Model(model.effects + ["turbulence"], model.fitted, model.std, model.train, runs, z)
+    return entry, new

@@ -86,17 +86,20 @@ def _claimed(before: cd.Model, after: cd.Model, channels) -> list[str]:
     return [channels[j] for j in order[:n]]
 
 
-def _explained(before: cd.Model, final: cd.Model, floors, claimed, channels) -> float:
-    """The share of the claimed channels' excess over the noise floor (before the step) that the
+def _excess(model: cd.Model, idx) -> float:
+    """The model's hold-out misfit over its noise floor in the channels idx."""
+    return sum(np.nansum(z[:, idx]) - np.nansum(f[:, idx]) for z, f in zip(model.z, st.floor_z(model.z, model.floors)))
+
+
+def _explained(before: cd.Model, final: cd.Model, claimed, channels) -> float:
+    """The share of the claimed channels' excess over the noise floor before the step that the
     final model removes."""
     idx = [channels.index(c) for c in claimed]
-    fz = st.floor_z(before.z, floors)
-    b = sum(np.nansum(z[:, idx]) for z in before.z) - sum(np.nansum(f[:, idx]) for f in fz)
-    a = sum(np.nansum(z[:, idx]) for z in final.z) - sum(np.nansum(f[:, idx]) for f in fz)
-    return float(1.0 - a / b) if b > 0 else 0.0
+    b = _excess(before, idx)
+    return float(1.0 - _excess(final, idx) / b) if b > 0 else 0.0
 
 
-def _validate(steps, models, floors, channels) -> int:
+def _validate(steps, models, channels) -> int:
     """How many of the selected effects stand: each must remove at least min_explained of the
     excess in its claimed channels in the final model (turbulence is judged by its consistency)."""
     final = models[len(steps)]
@@ -106,7 +109,7 @@ def _validate(steps, models, floors, channels) -> int:
             continue
         claimed = _claimed(models[k], models[k + 1], channels)
         step["claimed_channels"] = claimed
-        step["explained"] = _explained(models[k], final, floors, claimed, channels)
+        step["explained"] = _explained(models[k], final, claimed, channels)
         step["stands"] = bool(step["explained"] >= CONFIG["attribution"]["min_explained"])
     for k, step in enumerate(steps):
         if not step["stands"]:
@@ -122,8 +125,7 @@ def _baseline(train, holdout, channels, say) -> tuple[cd.Model, dict]:
     flight = Flight.build()
     model = cd.Model([], dict(base.fitted_values), {n: p.std for n, p in base.result.parameters.items()},
                      simulate_records(flight, train, base.fitted_values, channels),
-                     simulate_records(flight, holdout, base.fitted_values, channels))
-    model.z = st.z2(model.holdout, channels)
+                     simulate_records(flight, holdout, base.fitted_values, channels), channels)
     info = {"holdout_cost": st.cost(model.z), "train_cost": st.cost(st.z2(model.train, channels)),
             "channel_rms": {c: float(np.sqrt(np.nanmean(np.concatenate([(M - Y)[:, j] ** 2 for _, M, Y in model.holdout]))))
                             for j, c in enumerate(channels)},
@@ -131,7 +133,7 @@ def _baseline(train, holdout, channels, say) -> tuple[cd.Model, dict]:
     return model, info
 
 
-def _step(k, model, names, with_turbulence, pool, n_parallel, train, holdout, blks, floors, channels, say):
+def _step(k, model, names, with_turbulence, pool, n_parallel, train, holdout, blks, channels, say):
     """One step's candidate entries (request order) and the models they would make."""
     n_threads = 1 if n_parallel > 1 else None   # one fit thread each when the fits share the cores
     futures = {pool.submit(cd.refit, name, model.effects, train, holdout, model.fitted, channels, n_threads): name
@@ -150,7 +152,7 @@ def _step(k, model, names, with_turbulence, pool, n_parallel, train, holdout, bl
                 say(f"{name}: refit failed ({e}); not significant")
                 entries[name], models[name] = cd.failed(name, e), None
                 continue
-            entries[name], models[name] = cd.judge(name, out, model, blks, floors, channels)
+            entries[name], models[name] = cd.judge(name, out, model, blks, channels)
             e = entries[name]
             say(f"{name}: hold-out cost {e['holdout_cost']:.4f}, step shrink {e['step_shrink']:+.3f}, "
                 f"{'significant' if e['significant'] else 'not significant'}"
@@ -177,9 +179,8 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
         say(f"{name}: skipped ({why})")
     model, baseline = _baseline(train, holdout, channels, say)
     blks = st.blocks(model.holdout, channels)
-    floors = st.noise_floor(model.holdout, channels)
     rng = np.random.default_rng([CONFIG["significance"]["seed"], 99])
-    gap = st.remaining_gap(blks, model.z, floors, rng)
+    gap = st.remaining_gap(blks, model.z, model.floors, rng)
     say(f"baseline hold-out cost {baseline['holdout_cost']:.4f} (1 = noise only), "
         f"{gap['ratio']:.3f} x the noise floor measured in the residuals")
     report = {"channels": channels, "skipped_candidates": skipped, "baseline": baseline,
@@ -197,7 +198,7 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
             remaining = [n for n in deterministic if n not in model.effects]
             with_turbulence = "turbulence" in names
             entries, made = _step(k, model, remaining, with_turbulence, pool, n_parallel, train, holdout,
-                                  blks, floors, channels, say)
+                                  blks, channels, say)
             if first_step is None:
                 first_step = entries
             admissible = [e for e in entries if e["significant"] and e["plausible"] and e["effect"] != "turbulence"]
@@ -208,7 +209,7 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
             best = max(admissible, key=lambda e: e["step_shrink"])
             model = made[best["effect"]]
             models.append(model)
-            gap = st.remaining_gap(blks, model.z, floors, rng)
+            gap = st.remaining_gap(blks, model.z, model.floors, rng)
             steps.append({"step": k, "effect": best["effect"], "step_shrink": best["step_shrink"],
                           "shrink": 1.0 - st.cost(model.z) / baseline["holdout_cost"],
                           "params": best["params"], "gap": _gap_entry(gap, channels),
@@ -217,9 +218,9 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
                 f"{steps[-1]['shrink']:+.3f}); remaining {gap['ratio']:.3f} x the noise floor")
             if best["effect"] == "turbulence" or not gap["significant"]:
                 break
-    stand = _validate(steps, models, floors, channels)
+    stand = _validate(steps, models, channels)
     final = models[stand]
-    gap = st.remaining_gap(blks, final.z, floors, rng)
+    gap = st.remaining_gap(blks, final.z, final.floors, rng)
     for step in steps[stand:]:
         step["rejected"] = ("does not explain the misfit of the channels it claims "
                             f"({', '.join(step['claimed_channels'])}: {100 * (step['explained'] or 0):.0f} % of their "
