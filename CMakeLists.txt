@@ -13,8 +13,19 @@ option(ALEXCORE_TESTS "Build the C++ unit tests (GoogleTest, ctest)" OFF)
 option(ALEXCORE_BENCH "Build the C++ benchmarks (Google Benchmark)" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(SUNDIALS 6 REQUIRED)
-find_package(Ceres REQUIRED)
+# SUNDIALS 6.x: version 7 removed IDASetErrHandlerFn and changed SUNContext_Create
+# (it takes a SUNComm), both used by cpp/src/simulate.cpp. Ceres >= 2.1: SubsetManifold.
+# Checked by hand because CMake's version ranges depend on how each config file was made.
+find_package(SUNDIALS CONFIG)
+if(NOT SUNDIALS_FOUND OR SUNDIALS_VERSION VERSION_LESS 6.0 OR NOT SUNDIALS_VERSION VERSION_LESS 7.0)
+  message(FATAL_ERROR "alexcore needs SUNDIALS 6.x (found: '${SUNDIALS_VERSION}'): SUNDIALS 7 removed "
+    "IDASetErrHandlerFn and changed SUNContext_Create, which the DAE solver uses. On Debian 12: libsundials-dev.")
+endif()
+find_package(Ceres CONFIG)
+if(NOT Ceres_FOUND OR Ceres_VERSION VERSION_LESS 2.1)
+  message(FATAL_ERROR "alexcore needs Ceres >= 2.1 (found: '${Ceres_VERSION}') for SubsetManifold. "
+    "On Debian 12: libceres-dev.")
+endif()
 
 # The core: every algorithm is one file under cpp/src.
 file(GLOB_RECURSE ALEXCORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/*.cpp)
