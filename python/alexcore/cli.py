@@ -8,12 +8,14 @@ import pkgutil
 import sys
 
 from . import commands
+from ._version import __version__
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="alexcore",
         description="Flight mechanics of parafoil-load systems: simulate, fit, diagnose.")
+    parser.add_argument("--version", action="version", version=f"alexcore {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda i: i.name):
         importlib.import_module(f"{commands.__name__}.{info.name}").add_parser(sub)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import copy
 import math
+import tomllib
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -19,11 +20,6 @@ import numpy as np
 from . import _core
 from .model import DATA_DIR
 from .system import SystemDescription, load_system
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover
-    import tomli as tomllib
 
 PROCESS_EFFECTS = ("turbulence", "steady_wind", "apparent_mass", "actuator_lag", "control_line_friction",
                    "line_elasticity", "relative_motion_drag")
