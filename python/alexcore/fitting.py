@@ -6,8 +6,8 @@ clones); this module only assembles the records and reads the result.
 from __future__ import annotations
 
 import math
-import os
 import sys
+import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,13 +19,9 @@ from .estimation import FitResult, _result
 from .flight import MEASUREMENT_EFFECTS, Flight
 from .flightsim import initial_heading
 from .model import DATA_DIR
+from .parallel import available_cores
 from .records import Record, RecordError, read_record, require_channels
 from .sensors import SENSOR_CHANNELS, sensor_config
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover
-    import tomli as tomllib
 
 CONFIG = tomllib.loads((DATA_DIR / "fitting.toml").read_text())
 
@@ -170,8 +166,8 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     effects: effect specs (as parse_effects) switched on in the model; their
     parameters can be fitted by their names "effect.param".
     n_threads: threads for the Jacobian, sensitivity runs or difference columns (None: the
-    cores this process may run on, at most 2; threads beyond the cores only repeat work,
-    each sensitivity thread integrates the states again).
+    cores this process may run on; threads beyond the cores only repeat work, each
+    sensitivity thread integrates the states again).
     jacobian: "sensitivities" (IDAS) or "differences" (None: data/fitting.toml)."""
     effects = effect_dicts(effects)
     flight = Flight.build(effects=[e for e in effects if e["name"] not in MEASUREMENT_EFFECTS],
@@ -180,7 +176,7 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     channels = list(channels or CONFIG["channels"])
     recs = _records(records)
     if n_threads is None:
-        n_threads = min(2, len(os.sched_getaffinity(0)))
+        n_threads = available_cores()
     stacked = _core.StackedSimulator(len(fitted))
     keep = []
     for rec in recs:

@@ -26,6 +26,7 @@ import pandas as pd
 
 from .atomic import atomic_outputs
 from .cards import load_card
+from .parallel import worker_processes
 from .records import DATA_DIR
 
 CONFIG = tomllib.loads((DATA_DIR / "studies.toml").read_text())
@@ -100,8 +101,10 @@ def fly(job: dict) -> Run:
                time.perf_counter() - started)
 
 
-def run_flights(jobs: list[dict], workers: int = CONFIG["workers"], progress=None) -> dict[str, Run]:
-    """Fly the jobs in `workers` processes (spawned: each imports alexcore and builds its own Flight)."""
+def run_flights(jobs: list[dict], workers: int | None = None, progress=None) -> dict[str, Run]:
+    """Fly the jobs in `workers` processes (None: one per core this process may use; spawned:
+    each imports alexcore and builds its own Flight)."""
+    workers = worker_processes(workers, len(jobs))
     say = progress or (lambda message: None)
     runs: dict[str, Run] = {}
     started = time.perf_counter()
@@ -326,7 +329,7 @@ def plot_rigid(runs: dict[str, Run], path: Path) -> Path:
     return _save(fig, path)
 
 
-def run_study(which: str | list[str], out_dir, workers: int = CONFIG["workers"], progress=None) -> dict[str, pd.DataFrame]:
+def run_study(which: str | list[str], out_dir, workers: int | None = None, progress=None) -> dict[str, pd.DataFrame]:
     """Run the studies ("switches", "doubling", "rigid" or "all"), write DIR/<study>.png, .csv, .md;
     return the tables by study."""
     which = list(STUDIES) if which == "all" else [which] if isinstance(which, str) else list(which)
@@ -340,6 +343,7 @@ def run_study(which: str | list[str], out_dir, workers: int = CONFIG["workers"],
     nominal = Flight.build()
     parameters, lateral = dict(nominal.parameters), list(nominal.lateral_parameters)
     jobs = study_jobs(which, parameters, lateral)
+    workers = worker_processes(workers, len(jobs))
     say(f"study {', '.join(which)}: {len(jobs)} flights of card '{CONFIG['card']}' on {workers} worker(s)")
     runs = run_flights(jobs, workers, say)
     if runs[NOMINAL].error:

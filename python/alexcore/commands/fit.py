@@ -4,6 +4,9 @@ import sys
 from pathlib import Path
 
 
+from ..parallel import worker_count
+
+
 def add_parser(sub):
     p = sub.add_parser("fit", help="fit model parameters to flight records (output error, Cramer-Rao bounds)")
     p.add_argument("records", nargs="+", help="record stems or files to fit (shared parameters)")
@@ -13,6 +16,8 @@ def add_parser(sub):
     p.add_argument("--effects", action="append", default=[], metavar="ID:param=value,...",
                    help="switch an effect on in the model (repeatable); its parameters are named effect.param")
     p.add_argument("--holdout", nargs="+", default=[], help="records to validate the fitted model on")
+    p.add_argument("--workers", type=worker_count,
+                   help="threads for the Jacobian (default: one per core this process may use)")
     p.add_argument("--out", required=True, help="output directory: fit.json and fit.png")
     p.set_defaults(func=run)
 
@@ -23,7 +28,8 @@ def run(args):
     from ..plots_fit import plot_fit
     params = [s for s in args.params.split(",") if s]
     channels = [s for s in args.channels.split(",")] if args.channels else None
-    fit = fit_records(args.records, params=params, channels=channels, effects=args.effects, holdout=args.holdout)
+    fit = fit_records(args.records, params=params, channels=channels, effects=args.effects, holdout=args.holdout,
+                      n_threads=args.workers)
     print(fit.result)
     if fit.holdout:
         print(f"hold-out cost {fit.holdout['cost']:.4f} per sample; " +

@@ -2,18 +2,22 @@
 switches, parameter doubling, rigid vs flexible); PNG plots and tables (CSV, markdown)."""
 
 
+from ..parallel import worker_count
+
+
 def add_parser(sub):
     p = sub.add_parser("study", help="branch switches, parameter doubling, rigid vs flexible (paper section 10)")
     p.add_argument("which", choices=["switches", "doubling", "rigid", "all"], help="the study to run")
     p.add_argument("--out", required=True, metavar="DIR", help="directory for <study>.png, .csv and .md")
-    p.add_argument("--workers", type=int, help="parallel simulation processes (default: data/studies.toml, 2)")
+    p.add_argument("--workers", type=worker_count,
+                   help="parallel simulation processes (default: one per core this process may use)")
     p.set_defaults(func=run)
 
 
 def run(args):
     from ..flightsim import stderr_progress
-    from ..studies import CONFIG, markdown, run_study
-    tables = run_study(args.which, args.out, workers=args.workers or CONFIG["workers"], progress=stderr_progress)
+    from ..studies import markdown, run_study
+    tables = run_study(args.which, args.out, workers=args.workers, progress=stderr_progress)
     for name, table in tables.items():
         print(f"## {name}\n")
         print(markdown(table))
