@@ -43,13 +43,14 @@ PSEUDO = ("air_n", "air_e")  # the flight assumption's pseudo-measurement
 # --- input ------------------------------------------------------------------
 
 def _search_dirs() -> list[Path]:
-    shared = Path(os.environ.get("ALEXCORE_SHARED", Path(__file__).resolve().parents[3] / "shared"))
-    return sorted(p for p in (shared / "flight-data").glob("*") if p.is_dir())
+    """$ALEXCORE_SHARED/flight-data/*/ when set: the installed package looks nowhere else."""
+    shared = os.environ.get("ALEXCORE_SHARED")
+    return sorted(p for p in (Path(shared) / "flight-data").glob("*") if p.is_dir()) if shared else []
 
 
 def resolve_record(name: str | os.PathLike, data_dir: str | os.PathLike | None = None) -> Path:
     """The CSV of a record given as a path (with or without .csv) or a bare
-    NAME looked up in data_dir, then in shared/flight-data/*/."""
+    NAME looked up in data_dir, then in $ALEXCORE_SHARED/flight-data/*/."""
     p = Path(name)
     candidates = [p, p.with_name(p.name + ".csv")]
     if p.parent == Path("."):
@@ -58,7 +59,9 @@ def resolve_record(name: str | os.PathLike, data_dir: str | os.PathLike | None =
     for c in candidates:
         if c.suffix == ".csv" and c.is_file():
             return c
-    raise ModelError(f"flight record '{name}' not found (looked for {', '.join(str(c) for c in candidates)})")
+    hint = "" if data_dir or os.environ.get("ALEXCORE_SHARED") else \
+        "; give its directory (--data DIR, data_dir=) or set ALEXCORE_SHARED to the shared data"
+    raise ModelError(f"flight record '{name}' not found (looked for {', '.join(str(c) for c in candidates)}){hint}")
 
 
 def _numeric(frame: pd.DataFrame, columns, source: str) -> pd.DataFrame:

@@ -3,7 +3,7 @@
 
 def add_parser(sub):
     p = sub.add_parser("reconstruct", help="estimate IMU biases, wind and the trajectory of a flight record")
-    p.add_argument("name", help="record NAME (looked up in --data and shared/flight-data) or path to NAME.csv")
+    p.add_argument("name", help="record NAME (looked up in --data, then $ALEXCORE_SHARED/flight-data/*/) or path to NAME.csv")
     p.add_argument("--out", default=".", help="output directory (default: .)")
     p.add_argument("--data", help="directory holding the record")
     p.add_argument("--scale-factors", action="store_true", help="also estimate IMU scale factors")
