@@ -19,7 +19,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
-import cv2
 import numpy as np
 
 from ._core import ModelError
@@ -131,6 +130,7 @@ class Camera:
         Levenberg–Marquardt on the pixel residual (the maximum-likelihood pose
         under pixel noise) and the one with the smaller residual is kept.
         """
+        import cv2   # here, not at the top: simulating a flight needs the camera model but not OpenCV
         uv = np.ascontiguousarray(uv, dtype=float).reshape(-1, 1, 2)
         obj = np.ascontiguousarray(markers_canopy, dtype=float).reshape(-1, 1, 3)
         if not np.all(np.isfinite(uv)):
@@ -172,6 +172,7 @@ class Camera:
         pair's psi_rel. With the right camera model both pairs give the PnP
         psi_rel; their difference is a consistency check of the model.
         """
+        import cv2
         m = np.asarray(markers_canopy, dtype=float)
         n_c = _cross(m[1] - m[0], m[2] - m[0])
         n_c = n_c / np.sqrt(n_c @ n_c)                              # plane normal, canopy axes

@@ -8,13 +8,15 @@ from __future__ import annotations
 
 import tomllib
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 
 from .atomic import atomic_outputs
-from .records import DATA_DIR, Record, RecordError
+from .model import DATA_DIR
+
+if TYPE_CHECKING:
+    from .records import Record
 
 FIGURES: dict[str, dict] = tomllib.loads((DATA_DIR / "plots.toml").read_text())
 LINESTYLES = ["-", "--", ":", "-."]
@@ -42,6 +44,11 @@ def _shade_maneuvers(axes, record: Record) -> None:
 
 def plot_record_figure(records, fig_key: str, path) -> Path:
     """Draw figure ``fig_key`` of data/plots.toml for one record or a list of them into PNG ``path``."""
+    # Here, not at the top: the command line lists the figures without loading matplotlib and pandas.
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from .records import Record, RecordError
     records = [records] if isinstance(records, Record) else list(records)
     if not records:
         raise RecordError("plot: no records given")
