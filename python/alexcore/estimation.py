@@ -26,6 +26,7 @@ import numpy as np
 
 from . import _core
 from ._core import ModelError
+from .parallel import available_cores
 
 METHODS = ("output-error", "filter-error")
 
@@ -286,6 +287,7 @@ def _options(opts, names, outputs, bounds, max_iterations, tolerance, finite_dif
     opts.max_iterations = int(max_iterations)
     opts.tolerance = float(tolerance)
     opts.finite_difference = finite_difference
+    opts.n_threads = available_cores()   # difference columns over model clones
     return opts
 
 
