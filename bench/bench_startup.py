@@ -4,8 +4,8 @@ run (issue 17's target: at most 0.6 s slower), and `import alexcore` alone.
 
     ALEXCORE_SHARED=../shared PYTHONPATH=python python3 bench/bench_startup.py [--repeats 7]
 
-Each command runs as a fresh process of this interpreter; the median wall time of the
-repeats is reported. Results: docs/install.md.
+Each command runs as a fresh process of this interpreter; the medians of the repeats'
+wall and CPU times are reported. Results: docs/install.md.
 """
 import argparse
 import os
@@ -19,14 +19,20 @@ from pathlib import Path
 TARGET_S = 0.6
 
 
-def wall(argv, repeats: int) -> float:
-    """Median wall time [s] of running argv (the first run warms the file cache and is dropped)."""
-    times = []
+def run_times(argv, repeats: int) -> tuple[float, float]:
+    """Median wall and CPU (user + system) time [s] of running argv; the first run warms the
+    file cache and is dropped. CPU time is the figure to compare on a busy machine: other
+    processes stretch the wall time, not the work."""
+    wall, cpu = [], []
     for _ in range(repeats + 1):
         t0 = time.perf_counter()
-        subprocess.run(argv, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times[1:])
+        child = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        _, status, usage = os.wait4(child.pid, 0)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(usage.ru_utime + usage.ru_stime)
+        if status != 0:
+            raise SystemExit(f"{' '.join(argv)} failed (status {status})")
+    return statistics.median(wall[1:]), statistics.median(cpu[1:])
 
 
 def main() -> int:
@@ -39,16 +45,19 @@ def main() -> int:
     py = sys.executable
     with tempfile.TemporaryDirectory() as tmp:
         rows = {
-            "python3 -c 'import numpy, pandas'": wall([py, "-c", "import numpy, pandas"], args.repeats),
-            "python3 -c 'import alexcore'": wall([py, "-c", "import alexcore"], args.repeats),
-            "alexcore simulate --inputs RECORD": wall([py, "-m", "alexcore.cli", "simulate", "--inputs", args.record,
-                                                       "--out", str(Path(tmp) / "sim")], args.repeats),
+            "python3 -c 'import numpy, pandas'": run_times([py, "-c", "import numpy, pandas"], args.repeats),
+            "python3 -c 'import alexcore'": run_times([py, "-c", "import alexcore"], args.repeats),
+            "alexcore simulate --inputs RECORD": run_times([py, "-m", "alexcore.cli", "simulate", "--inputs",
+                                                            args.record, "--out", str(Path(tmp) / "sim")], args.repeats),
         }
-    for what, s in rows.items():
-        print(f"{what:<36} {s:6.3f} s  (median of {args.repeats})")
+    print(f"{'':<36} {'wall':>8} {'cpu':>8}   (median of {args.repeats})")
+    for what, (wall, cpu) in rows.items():
+        print(f"{what:<36} {wall:7.3f}s {cpu:7.3f}s")
     base, sim = rows["python3 -c 'import numpy, pandas'"], rows["alexcore simulate --inputs RECORD"]
-    print(f"simulate - import numpy, pandas: {sim - base:+.3f} s (ratio {sim / base:.2f}; target <= {TARGET_S} s: "
-          f"{'met' if sim - base <= TARGET_S else 'missed'})")
+    for k, kind in enumerate(("wall", "cpu")):
+        d = sim[k] - base[k]
+        print(f"simulate - import numpy, pandas ({kind}): {d:+.3f} s, ratio {sim[k] / base[k]:.2f} "
+              f"(target <= {TARGET_S} s: {'met' if d <= TARGET_S else 'missed'})")
     return 0
 
 

@@ -94,3 +94,30 @@ def test_reconstruction_looks_for_records_only_where_told(tmp_path, shared, monk
     assert resolve_record("dev_nominal_train", data_dir=dev) == dev / "dev_nominal_train.csv"
     monkeypatch.setenv("ALEXCORE_SHARED", str(shared))
     assert resolve_record("dev_nominal_train") == dev / "dev_nominal_train.csv"
+
+
+def _setup_interpreter(python: str, tmp_path) -> str:
+    """PY as scripts/env.sh (setup.sh, test.sh) chooses it with `python` as the python3 on PATH."""
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir(exist_ok=True)
+    (bin_dir / "python3").write_text(f'#!/bin/sh\nexec "{python}" "$@"\n')
+    (bin_dir / "python3").chmod(0o755)
+    root = Path(__file__).resolve().parents[1]
+    run = subprocess.run(["bash", "-c", "source scripts/env.sh && echo \"$PY\""], cwd=root, capture_output=True,
+                         text=True, check=True, env={**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ['PATH']}"})
+    return run.stdout.strip()
+
+
+def test_setup_uses_this_interpreter(tmp_path):
+    # alexcore is importable here, so pip could install into it: no venv of the checkout's own.
+    assert _setup_interpreter(sys.executable, tmp_path) == "python3"
+
+
+def test_setup_makes_a_venv_where_python3_is_externally_managed(tmp_path):
+    """PEP 668 (Debian's /usr/bin/python3): the package goes into the checkout's .venv."""
+    debian = Path("/usr/bin/python3")
+    stdlib = subprocess.run([str(debian), "-c", "import sysconfig; print(sysconfig.get_path('stdlib'))"],
+                            capture_output=True, text=True, check=True).stdout.strip()
+    managed = (Path(stdlib) / "EXTERNALLY-MANAGED").exists()
+    root = Path(__file__).resolve().parents[1]
+    assert _setup_interpreter(str(debian), tmp_path) == (str(root / ".venv/bin/python") if managed else "python3")

@@ -14,7 +14,6 @@ import os
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
@@ -233,6 +232,7 @@ def to_mjcf(model: _core.Model, path=None, name: str = "alexcore", extra: str = 
     actuators), per-joint attributes ``joint_attrs[(body, dof)]`` (e.g.
     damping) and ``sites[body] = [(name, point), ...]``.
     """
+    from xml.sax.saxutils import quoteattr   # here: it imports urllib.request, which costs ~0.05 s
     joint_attrs = joint_attrs or {}
     sites = sites or {}
     children: dict[int, list[int]] = {}
