@@ -80,3 +80,13 @@ def test_fit_jacobian_from_idas_sensitivities_matches_differences(simulated, mon
         assert err < 0.05, (name, err)
     with pytest.raises(ValueError, match="jacobian"):
         fitting.record_simulator(fl, rec, names, channels, jacobian="adjoint")
+
+
+def test_fit_figure_labels_carry_each_channels_unit():
+    """fit.png's panels: angles in deg, rates in deg/s, the rest in their SI unit (data/records.toml [display])."""
+    from alexcore.plots_fit import _display
+    deg = np.degrees(1.0)
+    assert _display("phi") == ("phi [deg]", deg) and _display("psi_rel") == ("psi_rel [deg]", deg)
+    assert _display("p") == ("p [deg/s]", deg) and _display("r") == ("r [deg/s]", deg)
+    assert _display("ay") == ("ay [m/s²]", 1.0) and _display("ym") == ("ym [m]", 1.0)
+    assert _display("not_a_channel") == ("not_a_channel", 1.0)

@@ -118,14 +118,24 @@ def test_an_effect_at_zero_magnitude_is_the_nominal_model(nominal, effect):
     assert np.abs(out.q - ref.q).max() < 1e-4
 
 
+TURN_T = np.arange(0.0, 30.0 + 1e-9, 0.02)
+TURN_DL = np.where((TURN_T > 5) & (TURN_T < 15), 0.25, 0.0)   # a 10 s left turn after 5 s of trim
+LAG = {"name": "actuator_lag", "params": {"tau_s": 0.3, "delay_s": 0.1}}
+FRICTION = {"name": "control_line_friction", "params": {"friction_n": 25.0}}
+
+
+def _t_half(t, rate):
+    """When the rate first passes half its peak."""
+    return t[np.argmax(np.abs(rate) > 0.5 * np.abs(rate).max())]
+
+
 @pytest.fixture(scope="module")
 def turn_response(nominal):
-    t = np.arange(0.0, 30.0 + 1e-9, 0.02)
-    dl = np.where((t > 5) & (t < 15), 0.25, 0.0)
+    t, dl = TURN_T, TURN_DL
     runs = {"nominal": nominal.simulate(t, dl, 0.0)}
-    for e in [{"name": "actuator_lag", "params": {"tau_s": 0.3, "delay_s": 0.1}},
+    for e in [LAG,
               {"name": "steady_wind", "params": {"speed_ms": 4.0, "from_deg": 270.0}},
-              {"name": "control_line_friction", "params": {"friction_n": 25.0}},
+              FRICTION,
               {"name": "line_elasticity", "params": {"k_n_per_m": 8000.0, "c_ns_per_m": 150.0}},
               {"name": "relative_motion_drag", "params": {"cd_psi2": 2.0}},
               {"name": "apparent_mass", "params": {"scale": 1.0}}]:
@@ -136,8 +146,7 @@ def turn_response(nominal):
 def test_actuator_lag_delays_the_turn(turn_response):
     t, runs = turn_response
     r0, r1 = runs["nominal"].v[:, 5], runs["actuator_lag"].v[:, 5]
-    t_half = lambda r: t[np.argmax(np.abs(r) > 0.5 * np.abs(r).max())]
-    assert 0.2 < t_half(r1) - t_half(r0) < 0.8        # dead time 0.1 s + lag 0.3 s
+    assert 0.2 < _t_half(t, r1) - _t_half(t, r0) < 0.8        # dead time 0.1 s + lag 0.3 s
 
 
 def test_steady_wind_moves_the_ground_track_not_the_airspeed(turn_response):
@@ -159,8 +168,9 @@ def test_line_elasticity_and_drag_and_apparent_mass_change_the_dynamics(turn_res
     for name in ("line_elasticity", "relative_motion_drag", "apparent_mass"):
         diff = np.abs(runs[name].v[:, 5] - runs["nominal"].v[:, 5]).max()
         assert diff > 1e-4, name
-    # relative-motion drag costs height in the turn
-    assert runs["relative_motion_drag"].q[-1, 2] < runs["nominal"].q[-1, 2] + 1e-3 or True
+    # Relative-motion drag dissipates energy: more sink, so a larger z (down) 15 s after the turn.
+    # Measured +0.42 m at cd_psi2 = 2 (+0.11 m at 0.5, +0.76 m at 4).
+    assert runs["relative_motion_drag"].q[-1, 2] > runs["nominal"].q[-1, 2] + 0.2
 
 
 def test_unknown_effect_and_parameter_are_named():

@@ -8,7 +8,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-ANGLES = {"phi", "theta", "psi", "psi_rel", "p", "q", "r"}   # shown in degrees (or deg/s)
+from .records import CHANNELS, CONFIG  # noqa: E402
+
+
+def _display(channel: str) -> tuple[str, float]:
+    """The channel's label with its unit, and the factor from SI (data/records.toml [display])."""
+    shown = CONFIG["display"].get(CHANNELS.get(channel, {}).get("dimension"))
+    return (f"{channel} [{shown['unit']}]", shown.get("scale", 1.0)) if shown else (channel, 1.0)
 
 
 def plot_fit(fit, path, record: int = 0):
@@ -22,12 +28,12 @@ def plot_fit(fit, path, record: int = 0):
     axes[0].set_title(f"{s['name']}: measured and simulated with the fitted parameters ({', '.join(fit.parameters[:6])}"
                       f"{'…' if len(fit.parameters) > 6 else ''})", fontsize=9)
     for ax, j, c in zip(axes[1:], range(len(fit.channels)), fit.channels):
-        k = np.degrees(1.0) if c in ANGLES else 1.0
+        label, k = _display(c)
         m, y = s["measured"][:, j], s["simulated"][:, j]
         ok = ~np.isnan(m)
         ax.plot(s["t"][ok], k * m[ok], ".", ms=1.5, color="0.5", label="measured")
         ax.plot(s["t"], k * y, "-", lw=1.0, color="C3", label="simulated")
-        ax.set_ylabel(c + (" [deg]" if c in ANGLES else ""))
+        ax.set_ylabel(label)
     axes[1].legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel("t [s]")
     fig.tight_layout()
