@@ -10,7 +10,7 @@ way round: alexcore at the loosest tolerance that is still as accurate as
 MuJoCo's finest step, and the time ratio at that equal accuracy. Last, the
 same default run from C++ (build/bench/bench_dae on the system and start
 state written here, no Python around the integrator), when it is built:
-    cmake -S . -B build/bench -G Ninja -DALEXCORE_PYTHON=OFF -DALEXCORE_BENCH=ON && ninja -C build/bench bench_dae
+    bash scripts/bench.sh bench_dae
     PYTHONPATH=python python3 bench/bench_dae.py
 """
 import subprocess

@@ -1,6 +1,6 @@
 """RNEA, CRBA, ABA and forward kinematics: alexcore against Pinocchio on the ALEX tree.
 
-    cmake -S . -B build/bench -G Ninja -DALEXCORE_PYTHON=OFF -DALEXCORE_BENCH=ON && ninja -C build/bench -j2
+    bash scripts/bench.sh
     PYTHONPATH=python python3 bench/bench_multibody.py
 
 Writes the ALEX model (alexcore's text format, Model.save), its MJCF export,
