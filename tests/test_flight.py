@@ -173,6 +173,15 @@ def test_line_elasticity_and_drag_and_apparent_mass_change_the_dynamics(turn_res
     assert runs["relative_motion_drag"].q[-1, 2] > runs["nominal"].q[-1, 2] + 0.2
 
 
+def test_the_rigid_switch_keeps_the_actuator_stage():
+    """Locking the relative motion freezes the joints, not the strokes' lag and play
+    (lock_relative_motion dropped the actuator stage: both effects had no effect on a rigid build)."""
+    rate = lambda effects: Flight.build(effects=effects, rigid=True).simulate(TURN_T, TURN_DL, 0.0).v[:, 5]
+    r0, lagged, rubbing = rate([]), rate([LAG]), rate([FRICTION])
+    assert 0.2 < _t_half(TURN_T, lagged) - _t_half(TURN_T, r0) < 0.8
+    assert np.abs(rubbing).max() < np.abs(r0).max() - 1e-3
+
+
 def test_unknown_effect_and_parameter_are_named():
     with pytest.raises(ValueError, match="unknown effect 'gravity_waves'"):
         Flight.build(effects=[{"name": "gravity_waves"}])

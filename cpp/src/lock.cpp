@@ -24,6 +24,7 @@ System lock_relative_motion(const System& sys, const VectorX& q_ref) {
   out.model = b.build();
   out.parameters = sys.parameters;
   out.input_names = sys.input_names;
+  out.actuator = sys.actuator;  // the strokes' lag and play act outside the locked joints
   for (const auto& f : sys.forces)
     if (!dynamic_cast<const JointSpringDamper*>(f.get())) out.forces.push_back(f);
   return out;

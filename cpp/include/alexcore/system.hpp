@@ -224,7 +224,8 @@ double potential_of_forces(const System& sys, Data& data, double t, const Vector
                            const VectorX& v, const VectorX& u, const VectorX& p);
 
 // lock.cpp: the rigid switch. Every joint but the root is frozen at q_ref;
-// the loop constraints and joint force elements go (they act inside one body).
+// the loop constraints and joint force elements go (they act inside one body);
+// the actuator stage stays.
 System lock_relative_motion(const System& sys, const VectorX& q_ref);
 // The locked system's q from the full one's (the root's coordinates).
 VectorX locked_configuration(const System& full, const System& locked, const VectorX& q);
