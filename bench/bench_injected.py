@@ -13,7 +13,7 @@ Pairs come from
 candidates: again the honest verdict is `unexplained`; a named effect is a false attribution.
 
     PYTHONPATH=python python3 bench/bench_injected.py [--dir DIR] [--seeds 0] [--magnitudes small,large]
-        [--structural] [--withheld] [--effects ID,...] [--scheduler ADDRESS] [--out DIR]
+        [--pairs NAME,...] [--structural] [--withheld] [--effects ID,...] [--scheduler ADDRESS] [--out DIR]
 """
 import argparse
 import json
@@ -128,6 +128,7 @@ def summarize(rows, a, wall_s, final):
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--dir", type=Path, help="a directory of NAME_train / NAME_holdout pairs with truth files")
+    p.add_argument("--pairs", help="comma-separated NAMEs of --dir to judge (default: all)")
     p.add_argument("--seeds", type=int, default=0, help="alexcore-flown seeds per effect and magnitude")
     p.add_argument("--magnitudes", default="small,large")
     p.add_argument("--effects", default=",".join(ALL_EFFECTS), help="effects alexcore flies")
@@ -147,11 +148,13 @@ def main(argv=None):
             summarize(rows, a, time.perf_counter() - t0, False)
 
     if a.dir:
+        wanted = a.pairs.split(",") if a.pairs else None
         for label, truth, train, holdout in directory_pairs(a.dir):
-            run(label, "independent", truth, train, holdout)
+            if wanted is None or label in wanted:
+                run(label, "independent", truth, train, holdout)
     for seed in range(a.seeds):
-        for mag in a.magnitudes.split(","):
-            todo = [(None, {})] + [(e, CONFIG[mag][e]) for e in a.effects.split(",") if e in CONFIG[mag]]
+        for m, mag in enumerate(a.magnitudes.split(",")):
+            todo = [(None, {})] * (m == 0) + [(e, CONFIG[mag][e]) for e in a.effects.split(",") if e in CONFIG[mag]]
             for effect, params in todo:
                 with tempfile.TemporaryDirectory() as d:
                     spec = [{"name": effect, "params": params}] if effect else []
