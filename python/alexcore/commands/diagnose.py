@@ -2,6 +2,8 @@
 import sys
 from pathlib import Path
 
+from ..parallel import worker_count
+
 
 def add_parser(sub):
     p = sub.add_parser("diagnose", help="sim-to-real gap diagnosis: where, which effects, how far it shrinks")
@@ -10,8 +12,8 @@ def add_parser(sub):
     p.add_argument("--effects", help="comma-separated candidate effects (default: all of the library)")
     p.add_argument("--channels", help="comma-separated channels to judge (default: those of data/diagnosis.toml "
                                       "that every record carries with a noise_std)")
-    p.add_argument("--max-steps", type=int, help="effects added at most (default: data/diagnosis.toml)")
-    p.add_argument("--workers", type=int, help="local refit processes (default: one per available core)")
+    p.add_argument("--max-steps", type=worker_count, help="effects added at most (default: data/diagnosis.toml)")
+    p.add_argument("--workers", type=worker_count, help="local refit processes (default: one per available core)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run the candidate refits on this Dask scheduler (default: local processes)")
     p.add_argument("--out", required=True, help="output directory: diagnosis.json, report.html")
@@ -26,9 +28,6 @@ def run(args):
     from ..atomic import atomic_outputs
     from ..diagnosis import diagnose
     from ..diagnosis.report import write_html
-    for opt, value in (("--workers", args.workers), ("--max-steps", args.max_steps)):
-        if value is not None and value < 1:
-            raise ValueError(f"{opt} must be at least 1, not {value}")
     out = Path(args.out)
     if not args.out or (out.exists() and not out.is_dir()):
         raise ValueError(f"--out must name a directory, not {args.out!r}")

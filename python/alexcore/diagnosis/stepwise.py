@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import multiprocessing
-import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -21,6 +20,7 @@ import numpy as np
 
 from ..fitting import _records, fit_records, simulate_records
 from ..flight import Flight
+from ..parallel import require_dask, worker_processes
 from . import candidates as cd
 from . import statistics as st
 from .channels import applicable, judged_channels
@@ -43,27 +43,16 @@ def _say(msg):
     print(f"[diagnose] {msg}", file=sys.stderr, flush=True)
 
 
-def available_cores() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:   # not Linux
-        return os.cpu_count() or 1
-
-
 @contextmanager
 def _executor(scheduler, max_workers, n_tasks):
     """(a concurrent.futures executor, how many tasks it runs at once): the Dask cluster at the
     scheduler address, or a local pool of spawned processes (a child forked from a process that
     ran the C++ core's threads can deadlock)."""
     if scheduler:
-        try:
-            from dask.distributed import Client
-        except ImportError:
-            raise RuntimeError("--scheduler needs Dask: pip install 'alexcore[dask]'") from None
-        with Client(scheduler) as client:
+        with require_dask().Client(scheduler) as client:
             yield client.get_executor(), max(1, min(sum(client.nthreads().values()), n_tasks))
     else:
-        n = max(1, min(max_workers or available_cores(), n_tasks))
+        n = worker_processes(max_workers, n_tasks)
         with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn")) as pool:
             yield pool, n
 
