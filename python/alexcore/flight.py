@@ -17,13 +17,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
-from .model import DATA_DIR
+from .keys import read_toml
+from .model import DATA_DIR, ModelFileError
 from .system import SystemDescription, load_system
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover
-    import tomli as tomllib
 
 PROCESS_EFFECTS = ("turbulence", "steady_wind", "apparent_mass", "actuator_lag", "control_line_friction",
                    "line_elasticity", "relative_motion_drag")
@@ -124,8 +120,8 @@ class Flight:
 
     @classmethod
     def build(cls, effects=(), params: dict | None = None, rigid: bool = False, model_file=None) -> "Flight":
-        path = model_file or DATA_DIR / "alex.toml"
-        raw = tomllib.loads(open(path).read()) if not isinstance(path, dict) else path
+        path = DATA_DIR / "alex.toml" if model_file is None else model_file   # '' is a bad name, not the default
+        raw = path if isinstance(path, dict) else read_toml(path, ModelFileError, "model file")
         desc = load_system(apply_process_effects(raw, effects), str(path))
         params = dict(params or {})
         for name in params:

@@ -10,6 +10,7 @@ sheet. See ``data/alex.toml`` and docs/model-format.md.
 from __future__ import annotations
 
 import math
+import numbers
 import os
 import tomllib
 from dataclasses import dataclass, field
@@ -19,12 +20,47 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from . import _core
+from .keys import check_keys, check_table, read_toml
 
 DATA_DIR = Path(__file__).parent / "data"
+KEYS = tomllib.loads((DATA_DIR / "model_keys.toml").read_text())
 
 
 class ModelFileError(ValueError):
     """A model file that cannot be read; the message names the file and the entry."""
+
+
+def keys(table, known, where: str) -> dict:
+    """The table, after checking it is one and holds only known keys (ModelFileError naming where)."""
+    check_keys(check_table(table, where, ModelFileError), known, where, ModelFileError)
+    return table
+
+
+def tables(value, where: str) -> list:
+    """An array of tables ([[body]], [[force]], ...), checked to be one."""
+    if not (isinstance(value, _SEQUENCE) and all(isinstance(v, dict) for v in value)):
+        raise ModelFileError(f"{where}: must be an array of tables ([[...]]), got {value!r}")
+    return value
+
+
+def _real(x) -> bool:
+    return isinstance(x, numbers.Real) and not isinstance(x, bool) and math.isfinite(x)
+
+
+_SEQUENCE = (list, tuple, np.ndarray)   # TOML gives lists; dicts made in Python may hold arrays
+
+
+def number(value, where: str) -> float:
+    """A finite number of a model file (not a bool, not a string); ModelFileError naming where."""
+    if not _real(value):
+        raise ModelFileError(f"{where}: must be a finite number, got {value!r}")
+    return float(value)
+
+
+def text(value, where: str) -> str:
+    if not isinstance(value, str):
+        raise ModelFileError(f"{where}: must be a string, got {value!r}")
+    return value
 
 
 def rpy_matrix(rpy) -> np.ndarray:
@@ -69,54 +105,72 @@ class _Resolver:
     def __init__(self, frames: dict, source: str):
         self.source = source
         self.frames = {"rig": (np.eye(3), np.zeros(3))}
-        for name, spec in frames.items():
-            R = rpy_matrix(np.radians(spec.get("rpy_deg", [0, 0, 0])))
+        for name, spec in check_table(frames, f"{source}: [frames]", ModelFileError).items():
+            spec = keys(spec, KEYS["frame"], f"{source}: frames.{name}")
+            R = rpy_matrix(np.radians(self._vec(spec.get("rpy_deg", [0, 0, 0]), f"frames.{name}.rpy_deg")))
             self.frames[name] = (R, self.point(spec.get("origin", [0, 0, 0]), f"frames.{name}.origin"))
 
     def _vec(self, value, where) -> np.ndarray:
-        a = np.asarray(value, dtype=float)
-        if a.shape != (3,) or not np.all(np.isfinite(a)):
+        if not (isinstance(value, _SEQUENCE) and len(value) == 3 and all(map(_real, value))):
             raise ModelFileError(f"{self.source}: {where} must be three finite numbers, got {value!r}")
-        return a
+        return np.array(value, dtype=float)
+
+    def _frame(self, spec: dict, where) -> tuple[np.ndarray, np.ndarray]:
+        frame = spec.get("frame", "rig")
+        if not isinstance(frame, str) or frame not in self.frames:
+            raise ModelFileError(f"{self.source}: {where} names unknown frame {frame!r} (have: {', '.join(self.frames)})")
+        return self.frames[frame]
 
     def point(self, spec, where) -> np.ndarray:
         if isinstance(spec, dict) and "lerp" in spec:   # P0 + s (P1 - P0)
-            p0, p1 = (self.point(x, f"{where}.lerp") for x in spec["lerp"])
-            return p0 + float(spec.get("s", 0.5)) * (p1 - p0)
+            keys(spec, KEYS["lerp"], f"{self.source}: {where}")
+            ends = spec["lerp"]
+            if not (isinstance(ends, _SEQUENCE) and len(ends) == 2):
+                raise ModelFileError(f"{self.source}: {where}.lerp must be two points, got {ends!r}")
+            p0, p1 = (self.point(x, f"{where}.lerp") for x in ends)
+            return p0 + number(spec.get("s", 0.5), f"{self.source}: {where}.s") * (p1 - p0)
         if isinstance(spec, dict):
-            frame = spec.get("frame", "rig")
-            if frame not in self.frames:
-                raise ModelFileError(f"{self.source}: {where} names unknown frame '{frame}'")
-            R, o = self.frames[frame]
-            return o + R @ self._vec(spec.get("p"), where)
+            keys(spec, KEYS["point"], f"{self.source}: {where}")
+            R, o = self._frame(spec, where)
+            return o + R @ self._vec(spec.get("p"), f"{where}.p")
         return self._vec(spec, where)
 
     def direction(self, spec, where) -> np.ndarray:
         if isinstance(spec, dict):
-            frame = spec.get("frame", "rig")
-            if frame not in self.frames:
-                raise ModelFileError(f"{self.source}: {where} names unknown frame '{frame}'")
-            return self.frames[frame][0] @ self._vec(spec.get("d"), where)
+            keys(spec, KEYS["direction"], f"{self.source}: {where}")
+            return self._frame(spec, where)[0] @ self._vec(spec.get("d"), f"{where}.d")
         return self._vec(spec, where)
+
+
+def _matrix(value, where: str) -> np.ndarray:
+    """3 numbers (a diagonal) or a 3x3 matrix."""
+    rows = value if len(value) == 3 and all(isinstance(r, _SEQUENCE) for r in value) else [value]
+    if not all(len(r) == 3 and all(map(_real, r)) for r in rows):
+        raise ModelFileError(f"{where} must be 3 finite numbers or a 3x3 matrix, got {value!r}")
+    a = np.array(value, dtype=float)
+    return np.diag(a) if a.ndim == 1 else a
+
+
+def _points(value, count: int | None, where: str) -> list:
+    if not (isinstance(value, _SEQUENCE) and len(value) and (count is None or len(value) == count)):
+        raise ModelFileError(f"{where} must be a list of {count or 'one or more'} points, got {value!r}")
+    return value
 
 
 def _inertia(spec, mass, R_body, o_body, res: _Resolver, where):
     """(com, I_com) in the body frame from an inertia spec of the model file."""
-    if isinstance(spec, list):
-        a = np.asarray(spec, dtype=float)
-        I = np.diag(a) if a.shape == (3,) else a
-        if I.shape != (3, 3):
-            raise ModelFileError(f"{res.source}: {where}.inertia must be 3 numbers or a 3x3 matrix")
-        return None, I
+    if isinstance(spec, _SEQUENCE):
+        return None, _matrix(spec, f"{res.source}: {where}.inertia")
     if not isinstance(spec, dict) or len(spec) != 1:
         raise ModelFileError(f"{res.source}: {where}.inertia must be a list or one of cuboid/rod/point_masses/triangle")
     (kind, value), = spec.items()
     to_body = lambda p: R_body.T @ (p - o_body)
     if kind == "cuboid":
-        lx, ly, lz = value
+        lx, ly, lz = res._vec(value, f"{where}.inertia.cuboid")
         return None, mass / 12.0 * np.diag([ly**2 + lz**2, lx**2 + lz**2, lx**2 + ly**2])
     if kind == "rod":
-        a, b = (to_body(res.point(p, f"{where}.inertia.rod")) for p in value)
+        a, b = (to_body(res.point(p, f"{where}.inertia.rod"))
+                for p in _points(value, 2, f"{res.source}: {where}.inertia.rod"))
         L = np.linalg.norm(b - a)
         if L <= 0:
             raise ModelFileError(f"{res.source}: {where}: rod of zero length")
@@ -127,51 +181,48 @@ def _inertia(spec, mass, R_body, o_body, res: _Resolver, where):
         I = Iperp * (np.eye(3) - np.outer(u, u)) + 1e-4 * Iperp * np.outer(u, u)
         return 0.5 * (a + b), I
     if kind in ("point_masses", "triangle"):
+        # a triangle is a plate of thickness 0: m/3 at each edge midpoint
+        value = _points(value, 3 if kind == "triangle" else None, f"{res.source}: {where}.inertia.{kind}")
         pts = np.array([to_body(res.point(p, f"{where}.inertia.{kind}")) for p in value])
-        if kind == "triangle":  # a plate of thickness 0: m/3 at each edge midpoint
-            if len(pts) != 3:
-                raise ModelFileError(f"{res.source}: {where}.inertia.triangle needs three vertices")
+        if kind == "triangle":
             pts = 0.5 * (pts + np.roll(pts, -1, axis=0))
         c = pts.mean(axis=0)
         m = mass / len(pts)
         I = sum(m * (np.dot(r, r) * np.eye(3) - np.outer(r, r)) for r in pts - c)
         return c, I
-    raise ModelFileError(f"{res.source}: {where}.inertia: unknown kind '{kind}'")
+    raise ModelFileError(f"{res.source}: {where}.inertia: unknown kind '{kind}' (cuboid, rod, point_masses, triangle)")
 
 
 def load_model(path_or_dict, source: str | None = None) -> ModelDescription:
-    """Read a model file (TOML path, or an already parsed dict)."""
+    """Read a model file (TOML path, or an already parsed dict). Unknown tables and keys are
+    errors naming the file, table and key (data/model_keys.toml lists the known ones)."""
     if isinstance(path_or_dict, dict):
         raw, source = path_or_dict, source or "<dict>"
     else:
-        path = Path(path_or_dict)
-        source = str(path)
-        try:
-            raw = tomllib.loads(path.read_text())
-        except FileNotFoundError:
-            raise ModelFileError(f"{source}: no such model file") from None
-        except tomllib.TOMLDecodeError as e:
-            raise ModelFileError(f"{source}: not valid TOML: {e}") from None
+        source = str(path_or_dict)
+        raw = read_toml(path_or_dict, ModelFileError, "model file")
+    keys(raw, KEYS["top"], f"{source}: top level")
     res = _Resolver(raw.get("frames", {}), source)
-    bodies = raw.get("body", [])
+    bodies = tables(raw.get("body", []), f"{source}: [[body]]")
     if not bodies:
         raise ModelFileError(f"{source}: no [[body]] entries")
     builder = _core.ModelBuilder()
-    meta = raw.get("model", {})
+    meta = keys(raw.get("model", {}), KEYS["model"], f"{source}: [model]")
     if "gravity" in meta:
         builder.set_gravity(res._vec(meta["gravity"], "model.gravity"))
     design: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for k, b in enumerate(bodies):
-        where = f"body[{k}]" + (f" '{b['name']}'" if "name" in b else "")
+        where = f"body[{k}]" + (f" '{b['name']}'" if isinstance(b.get("name"), str) else "")
+        keys(b, KEYS["body"], f"{source}: {where}")
         for key in ("name", "joint", "mass", "inertia"):
             if key not in b:
                 raise ModelFileError(f"{source}: {where} has no '{key}'")
-        name, parent = b["name"], b.get("parent", "world")
-        R = rpy_matrix(np.radians(b.get("rpy_deg", [0, 0, 0])))
+        name, joint = text(b["name"], f"{source}: {where}.name"), text(b["joint"], f"{source}: {where}.joint")
+        parent = text(b.get("parent", "world"), f"{source}: {where}.parent")
+        mass = number(b["mass"], f"{source}: {where}.mass")
+        R = rpy_matrix(np.radians(res._vec(b.get("rpy_deg", [0, 0, 0]), f"{where}.rpy_deg")))
         if "frame" in b:  # body axes = a named design frame's axes
-            if b["frame"] not in res.frames:
-                raise ModelFileError(f"{source}: {where} names unknown frame '{b['frame']}'")
-            R = res.frames[b["frame"]][0]
+            R = res._frame(b, where)[0]
         o = res.point(b.get("origin", [0, 0, 0]), f"{where}.origin")
         if parent == "world":
             Rp, op = np.eye(3), np.zeros(3)
@@ -179,7 +230,7 @@ def load_model(path_or_dict, source: str | None = None) -> ModelDescription:
             Rp, op = design[parent]
         else:
             raise ModelFileError(f"{source}: {where}: unknown parent '{parent}' (parents come first; no cycles)")
-        com, I = _inertia(b["inertia"], float(b["mass"]), R, o, res, where)
+        com, I = _inertia(b["inertia"], mass, R, o, res, where)
         if "com" in b:
             com = R.T @ (res.point(b["com"], f"{where}.com") - o)
         if com is None:
@@ -189,23 +240,23 @@ def load_model(path_or_dict, source: str | None = None) -> ModelDescription:
         # design configuration that frame is the body frame.
         axis2 = R.T @ res.direction(b.get("axis2", [0, 1, 0]), f"{where}.axis2")
         try:
-            builder.add_body(name, parent, b["joint"], Rp.T @ R, Rp.T @ (o - op), float(b["mass"]),
-                             com, I, axis, axis2)
+            builder.add_body(name, parent, joint, Rp.T @ R, Rp.T @ (o - op), mass, com, I, axis, axis2)
         except ValueError as e:
-            raise ModelFileError(f"{source}: {e}") from None
+            raise ModelFileError(f"{source}: {where}: {e}") from None
         design[name] = (R, o)
     model = builder.build()
     sites = {}
-    for name, s in raw.get("sites", {}).items():
+    for name, s in check_table(raw.get("sites", {}), f"{source}: [sites]", ModelFileError).items():
+        s = keys(s, KEYS["site"], f"{source}: sites.{name}")
         if s.get("body") == "world":
             sites[name] = Site(name, "world", res.point(s.get("p"), f"sites.{name}.p"))
             continue
-        if s.get("body") not in design:
-            raise ModelFileError(f"{source}: site '{name}' names unknown body '{s.get('body')}'")
+        if not isinstance(s.get("body"), str) or s["body"] not in design:
+            raise ModelFileError(f"{source}: site '{name}' names unknown body {s.get('body')!r}")
         R, o = design[s["body"]]
         sites[name] = Site(name, s["body"], R.T @ (res.point(s.get("p"), f"sites.{name}.p") - o))
-    return ModelDescription(meta.get("name", Path(source).stem), model, sites, design,
-                            _core.neutral(model), raw, source)
+    return ModelDescription(text(meta.get("name", Path(source).stem), f"{source}: model.name"), model, sites,
+                            design, _core.neutral(model), raw, source)
 
 
 def alex_model_description() -> ModelDescription:

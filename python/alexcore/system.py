@@ -8,7 +8,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core
-from .model import DATA_DIR, ModelDescription, ModelFileError, _Resolver, load_model
+from .keys import check_table
+from .model import DATA_DIR, KEYS, ModelDescription, ModelFileError, _Resolver, keys, load_model, number, tables, text
 
 
 @dataclass
@@ -92,10 +93,7 @@ def _value(raw_value, params: set, where: str, source: str):
         if raw_value not in params:
             raise ModelFileError(f"{source}: {where} names unknown parameter '{raw_value}'")
         return raw_value
-    try:
-        return float(raw_value)
-    except (TypeError, ValueError):
-        raise ModelFileError(f"{source}: {where} must be a number or a parameter name, got {raw_value!r}") from None
+    return number(raw_value, f"{source}: {where} (a number or a parameter name)")
 
 
 def _add_to_core(sys: _core.System, e: dict):
@@ -128,22 +126,63 @@ def _add_to_core(sys: _core.System, e: dict):
         raise ModelFileError(f"unknown element type {kind!r}")
 
 
+def _strings(value, where: str) -> list[str]:
+    if not (isinstance(value, list) and all(isinstance(v, str) for v in value)):
+        raise ModelFileError(f"{where}: must be a list of names, got {value!r}")
+    return list(value)
+
+
+def _flag(table: dict, key: str, default: bool, where: str) -> bool:
+    value = table.get(key, default)
+    if not isinstance(value, bool):
+        raise ModelFileError(f"{where}.{key}: must be true or false, got {value!r}")
+    return value
+
+
+def _numbers(value, where: str) -> np.ndarray:
+    if not isinstance(value, list):
+        raise ModelFileError(f"{where}: must be a list of numbers, got {value!r}")
+    return np.array([number(x, where) for x in value], dtype=float)
+
+
+def _element_keys(entry: dict, table: str, where: str, src: str) -> None:
+    """A [[constraint]] or [[force]] entry: its type known and its keys those of that type
+    (data/model_keys.toml; a parafoil_aero force also takes the aerodynamic coefficients)."""
+    kinds = {k: v for k, v in KEYS[table].items() if k != "common"}
+    kind = entry.get("type")
+    if not isinstance(kind, str) or kind not in kinds:
+        raise ModelFileError(f"{src}: {where}: unknown {table} type {kind!r} ({', '.join(kinds)})")
+    extra = list(_core.parafoil_parameter_names()) if kind == "parafoil_aero" else []
+    keys(entry, KEYS[table]["common"] + kinds[kind] + extra, f"{src}: {where} ({kind})")
+    spec = KEYS["element_names"]
+    for key in spec["name"]:
+        if key in entry:
+            text(entry[key], f"{src}: {where}.{key}")
+    for key in spec["lists"]:
+        if key in entry:
+            _strings(entry[key], f"{src}: {where}.{key}")
+    if entry.get("atmosphere", "constant") not in spec["atmosphere"]:
+        raise ModelFileError(f"{src}: {where}.atmosphere: {entry['atmosphere']!r} is not one of "
+                             f"{', '.join(spec['atmosphere'])}")
+
+
 def load_system(path_or_dict=None, source: str | None = None) -> SystemDescription:
     """Read a model file with its constraints and forces (default: ALEX)."""
     tree = load_model(DATA_DIR / "alex.toml" if path_or_dict is None else path_or_dict, source)
     raw, src = tree.raw, tree.source
     sys = _core.System(tree.model)
-    for name, value in raw.get("parameters", {}).items():
-        sys.add_parameter(name, float(value))
+    for name, value in check_table(raw.get("parameters", {}), f"{src}: [parameters]", ModelFileError).items():
+        sys.add_parameter(name, number(value, f"{src}: parameters.{name}"))
     params = set(sys.parameter_names)
-    for name in raw.get("inputs", {}).get("names", []):
+    names = keys(raw.get("inputs", {}), KEYS["inputs"], f"{src}: [inputs]").get("names", [])
+    for name in _strings(names, f"{src}: inputs.names"):
         sys.add_input(name)
     desc = SystemDescription(tree, sys)
     resolver = _Resolver(raw.get("frames", {}), src)
 
     def site(name, where):
-        if name not in tree.sites:
-            raise ModelFileError(f"{src}: {where} names unknown site '{name}'")
+        if not isinstance(name, str) or name not in tree.sites:
+            raise ModelFileError(f"{src}: {where} names unknown site {name!r}")
         s = tree.sites[name]
         return desc.body(s.body), s.p
 
@@ -158,24 +197,25 @@ def load_system(path_or_dict=None, source: str | None = None) -> SystemDescripti
         return dict(body_a=ba, point_a=pa, body_b=bb, point_b=pb,
                     design_length=float(np.linalg.norm(design_point(ba, pa) - design_point(bb, pb))))
 
-    for k, c in enumerate(raw.get("constraint", [])):
+    for k, c in enumerate(tables(raw.get("constraint", []), f"{src}: [[constraint]]")):
         where = f"constraint[{k}] '{c.get('name', '?')}'"
-        if not c.get("enabled", True):
+        _element_keys(c, "constraint", where, src)
+        if not _flag(c, "enabled", True, f"{src}: {where}"):
             continue
-        e = dict(type=c.get("type"), name=c.get("name", f"constraint{k}"), **two_sites(c, where))
+        e = dict(type=c.get("type"), name=text(c.get("name", f"constraint{k}"), f"{src}: {where}.name"),
+                 **two_sites(c, where))
         if e["type"] == "distance":
-            e["length"] = float(c.get("length", e["design_length"]))
+            e["length"] = number(c.get("length", e["design_length"]), f"{src}: {where}.length")
         elif e["type"] == "hinge":
             d = resolver.direction(c.get("axis"), f"{where}.axis")
             to_body = lambda b: d if b < 0 else tree.design_frames[tree.model.body_names[b]][0].T @ d
             e["axis_a"], e["axis_b"] = to_body(e["body_a"]), to_body(e["body_b"])
-        elif e["type"] != "coincident":
-            raise ModelFileError(f"{src}: {where}: unknown constraint type {e['type']!r} (coincident, distance, hinge)")
         desc.add(e, where)
 
-    for k, f in enumerate(raw.get("force", [])):
+    for k, f in enumerate(tables(raw.get("force", []), f"{src}: [[force]]")):
         where = f"force[{k}]" + (f" '{f['name']}'" if "name" in f else "")
-        if not f.get("enabled", True):
+        _element_keys(f, "force", where, src)
+        if not _flag(f, "enabled", True, f"{src}: {where}"):
             continue
         kind = f.get("type")
         val = lambda key, default=0.0: _value(f.get(key, default), params, f"{where}.{key}", src)
@@ -186,15 +226,18 @@ def load_system(path_or_dict=None, source: str | None = None) -> SystemDescripti
                 b = tree.model.body_index(jname)
                 dofs = f.get("dof", list(range(tree.model.body(b)["nv"])))
                 for dof in (dofs if isinstance(dofs, list) else [dofs]):
-                    desc.add(dict(type=kind, name=f.get("name", f"{jname}_spring_damper_{dof}"), body=b, dof=int(dof),
+                    if isinstance(dof, bool) or not isinstance(dof, int):
+                        raise ModelFileError(f"{src}: {where}.dof must be an integer or a list of them, got {dofs!r}")
+                    desc.add(dict(type=kind, name=f.get("name", f"{jname}_spring_damper_{dof}"), body=b, dof=dof,
                                   stiffness=val("stiffness"), damping=val("damping"), q_ref=val("q_ref")), where)
         elif kind == "point_spring_damper":
             e = dict(type=kind, name=f.get("name", where), **two_sites(f, where))
-            curve = f.get("curve", {})
+            curve = keys(f.get("curve", {}), KEYS["curve"], f"{src}: {where}.curve")
             e.update(stiffness=val("stiffness"), damping=val("damping"),
                      rest_length=_value(f.get("rest_length", e["design_length"]), params, f"{where}.rest_length", src),
-                     tension_only=bool(f.get("tension_only", False)),
-                     curve_x=np.asarray(curve.get("x", []), float), curve_f=np.asarray(curve.get("f", []), float))
+                     tension_only=_flag(f, "tension_only", False, f"{src}: {where}"),
+                     curve_x=_numbers(curve.get("x", []), f"{src}: {where}.curve.x"),
+                     curve_f=_numbers(curve.get("f", []), f"{src}: {where}.curve.f"))
             desc.add(e, where)
         elif kind == "control_line":
             desc.add(dict(type=kind, name=f.get("name", where), **two_sites(f, where), input=f.get("input", ""),
@@ -218,16 +261,21 @@ def load_system(path_or_dict=None, source: str | None = None) -> SystemDescripti
             desc.add(e, where)
         else:
             raise ModelFileError(f"{src}: {where}: unknown force type {kind!r}")
-    act = raw.get("actuator", {})
-    if act.get("enabled", False):
+    act = keys(raw.get("actuator", {}), KEYS["actuator"], f"{src}: [actuator]")
+    if _flag(act, "enabled", False, f"{src}: actuator"):
         aval = lambda key: _value(act.get(key, 0.0), params, f"actuator.{key}", src)
         try:
-            sys.set_actuator(list(act.get("channels", [])), bool(act.get("lag", False)), bool(act.get("play", False)),
+            sys.set_actuator(_strings(act.get("channels", []), f"{src}: actuator.channels"),
+                             _flag(act, "lag", False, f"{src}: actuator"), _flag(act, "play", False, f"{src}: actuator"),
                              aval("tau"), aval("delay"), aval("friction"), aval("k_line"))
         except ValueError as e:
             raise ModelFileError(f"{src}: actuator: {e}") from None
-    desc.groups = {k: list(v) for k, v in raw.get("groups", {}).items()}
-    desc.parameter_sets = {k: dict(v) for k, v in raw.get("parameter_sets", {}).items()}
+    desc.groups = {k: _strings(v, f"{src}: groups.{k}")
+                   for k, v in check_table(raw.get("groups", {}), f"{src}: [groups]", ModelFileError).items()}
+    desc.parameter_sets = {
+        k: {n: number(x, f"{src}: parameter_sets.{k}.{n}")
+            for n, x in check_table(v, f"{src}: parameter_sets.{k}", ModelFileError).items()}
+        for k, v in check_table(raw.get("parameter_sets", {}), f"{src}: [parameter_sets]", ModelFileError).items()}
     for sname, values in desc.parameter_sets.items():
         for n in values:
             if n not in params:

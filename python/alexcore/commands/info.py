@@ -12,7 +12,7 @@ def add_parser(sub):
 
 def run(args):
     import alexcore as ac
-    desc = ac.load_model(args.model) if args.model else ac.alex_model_description()
+    desc = ac.load_model(args.model) if args.model is not None else ac.alex_model_description()
     m = desc.model
     print(f"model {desc.name}: {m.nbodies} bodies, nq = {m.nq}, nv = {m.nv}, mass = {m.total_mass:.2f} kg")
     names = m.body_names
