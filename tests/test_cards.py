@@ -136,7 +136,7 @@ def test_for_duration_cuts_and_extends():
 
 @pytest.mark.parametrize("segment, message", [
     ({"kind": "loop"}, "unknown kind 'loop'"),
-    ({"kind": "turn", "side": "left", "amplitude_m": 0.2, "ramp": 1.0}, "unknown parameter.*ramp"),
+    ({"kind": "turn", "side": "left", "amplitude_m": 0.2, "ramp": 1.0}, "unknown key .ramp. \\(did you mean .ramp_s.\\?\\)"),
     ({"kind": "turn", "side": "left"}, "needs 'amplitude_m'"),
     ({"kind": "turn", "side": "up", "amplitude_m": 0.2}, "'side' must be 'left' or 'right'"),
     ({"kind": "turn", "side": "left", "amplitude_m": 0.8}, "beyond the full stroke"),
@@ -164,7 +164,7 @@ def test_card_level_errors(tmp_path):
         load_card("Z")
     bad = tmp_path / "bad.toml"
     bad.write_text("[card\nname=")
-    with pytest.raises(CardError, match="malformed TOML"):
+    with pytest.raises(CardError, match="not valid TOML"):
         load_card(bad)
     good = tmp_path / "mine.toml"
     good.write_text('[card]\nduration_s = 5.0\n[[segment]]\nname = "s"\nkind = "symmetric"\n'

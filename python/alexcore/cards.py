@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .keys import check_keys, check_table, read_toml
 from .records import DATA_DIR, Record, RecordError
 
 CARD_DIR = DATA_DIR / "cards"
@@ -199,15 +200,15 @@ def _parameter(kind: str, spec: dict, raw: dict, key: str, where: str):
 
 
 def _segment(raw: dict, k: int, source: str) -> Segment:
+    raw = check_table(raw, f"{source}: segment[{k}]", CardError)
     where = f"{source}: segment[{k}] '{raw.get('name', '?')}'"
+    if not isinstance(raw.get("name", ""), str):
+        raise CardError(f"{where}: 'name' must be a string, got {raw['name']!r}")
     kind = raw.get("kind")
-    if kind not in KINDS:
+    if not isinstance(kind, str) or kind not in KINDS:
         raise CardError(f"{where}: unknown kind {kind!r} (known: {', '.join(KINDS)})")
     specs = {key: s for key, s in KINDS[kind].items() if isinstance(s, dict)}
-    unknown = sorted(set(raw) - set(specs) - set(_SEGMENT_KEYS))
-    if unknown:
-        raise CardError(f"{where}: unknown parameter(s) {', '.join(unknown)} for kind '{kind}' "
-                        f"(known: {', '.join(specs) or 'none'})")
+    check_keys(raw, [*_SEGMENT_KEYS, *specs], f"{where} (kind '{kind}')", CardError)
     for key in _SEGMENT_KEYS[2:]:
         v = raw.get(key)
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
@@ -231,12 +232,16 @@ def _segment(raw: dict, k: int, source: str) -> Segment:
 
 def card_from_dict(raw: dict, source: str = "<card>") -> Card:
     """A card from its TOML table ``{card = {name, duration_s, ...}, segment = [...]}``."""
+    check_keys(raw, ("card", "segment"), f"{source}: top level", CardError)
     head = raw.get("card")
     if not isinstance(head, dict):
         raise CardError(f"{source}: no [card] table")
-    unknown = sorted(set(head) - {"name", "about", "duration_s", "rate_limit_m_per_s", "step_s"})
-    if unknown:
-        raise CardError(f"{source}: [card]: unknown key(s) {', '.join(unknown)}")
+    check_keys(head, ("name", "about", "duration_s", "rate_limit_m_per_s", "step_s"), f"{source}: [card]", CardError)
+    for key in ("name", "about"):
+        if not isinstance(head.get(key, ""), str):
+            raise CardError(f"{source}: [card]: '{key}' must be a string, got {head[key]!r}")
+    if not isinstance(raw.get("segment", []), list):
+        raise CardError(f"{source}: 'segment' must be an array of tables ([[segment]]), got {raw['segment']!r}")
     duration = head.get("duration_s")
     for key, v in (("duration_s", duration), ("rate_limit_m_per_s", head.get("rate_limit_m_per_s", 1.0)),
                    ("step_s", head.get("step_s", 1.0))):
@@ -271,11 +276,7 @@ def load_card(name_or_path) -> Card:
         if not path.is_file():
             raise CardError(f"unknown card '{name_or_path}': neither a built-in card ({', '.join(card_names())}) "
                             f"nor a card file")
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as e:
-        raise CardError(f"{path}: malformed TOML: {e}") from None
-    return card_from_dict(raw, str(path))
+    return card_from_dict(read_toml(path, CardError, "card file"), str(path))
 
 
 def inputs_from_record(record: Record) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

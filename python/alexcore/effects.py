@@ -48,9 +48,11 @@ class Effect:
     params: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        if self.name not in LIBRARY:
-            raise EffectError(f"unknown effect '{self.name}' (known: {', '.join(LIBRARY)})")
+        if not isinstance(self.name, str) or self.name not in LIBRARY:
+            raise EffectError(f"unknown effect {self.name!r} (known: {', '.join(LIBRARY)})")
         specs = LIBRARY[self.name]["params"]
+        if not isinstance(self.params or {}, dict):
+            raise EffectError(f"effect '{self.name}': params must be a table {{param: value}}, got {self.params!r}")
         given = dict(self.params or {})
         unknown = [k for k in given if k not in specs]
         if unknown:
