@@ -16,6 +16,8 @@ def simulated(tmp_path_factory):
     truth = {"Cnda": 0.085, "Cnr": -0.30}
     rec, _ = ac.simulate_record("A", duration=60.0, seed=3, params=truth, progress=None)
     ac.write_record(rec, out / "train")
+    rec, _ = ac.simulate_record("B", duration=30.0, seed=4, params=truth, progress=None)
+    ac.write_record(rec, out / "holdout")
     return out / "train", truth
 
 
@@ -33,7 +35,8 @@ def test_fit_recovers_known_parameters_within_3_sigma(simulated):
 def test_fit_command_writes_fit_json_with_holdout(simulated, tmp_path):
     from alexcore.cli import main
     stem, _ = simulated
-    assert main(["fit", str(stem), "--params", "Cnda", "--holdout", str(stem), "--out", str(tmp_path)]) == 0
+    holdout = stem.with_name("holdout")
+    assert main(["fit", str(stem), "--params", "Cnda", "--holdout", str(holdout), "--out", str(tmp_path)]) == 0
     js = json.loads((tmp_path / "fit.json").read_text())
     assert set(js["parameters"]["Cnda"]) >= {"value", "std"}
     assert "cost" in js and "holdout" in js and "psi_rel" in js["holdout"]["channels"]

@@ -121,7 +121,7 @@ def test_segments_tile_the_card(nominal):
 def test_require_channels(nominal):
     ac.require_channels(nominal, ["p", "xm"])
     lacking = ac.Record(nominal.data.drop(columns=["xm"]).assign(ym=np.nan), nominal.meta)
-    with pytest.raises(ac.RecordError, match="lacks channel\\(s\\) 'xm', 'ym'"):
+    with pytest.raises(ac.RecordError, match="lacks channel\\(s\\) 'xm'; channel\\(s\\) 'ym' hold no sample at all"):
         ac.require_channels(lacking, ["p", "xm", "ym"])
     with pytest.raises(ac.RecordError, match="no channel 'nope'"):
         nominal.channel("nope")

@@ -19,7 +19,7 @@ from .estimation import FitResult, _result
 from .flight import MEASUREMENT_EFFECTS, Flight
 from .flightsim import initial_heading
 from .model import DATA_DIR
-from .records import Record, RecordError, read_record, require_channels
+from .records import Record, RecordError, check_distinct, read_record, require_channels
 from .sensors import SENSOR_CHANNELS, sensor_config
 
 try:
@@ -173,12 +173,13 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     cores this process may run on, at most 2; threads beyond the cores only repeat work,
     each sensitivity thread integrates the states again).
     jacobian: "sensitivities" (IDAS) or "differences" (None: data/fitting.toml)."""
+    recs, holdout = _records(records), _records(holdout)
+    check_distinct(recs, holdout)
     effects = effect_dicts(effects)
     flight = Flight.build(effects=[e for e in effects if e["name"] not in MEASUREMENT_EFFECTS],
                           params={k: v for k, v in (start or {}).items() if k not in SENSOR_PARAMETERS})
     fitted = _parameter_names(flight, params)
     channels = list(channels or CONFIG["channels"])
-    recs = _records(records)
     if n_threads is None:
         n_threads = min(2, len(os.sched_getaffinity(0)))
     stacked = _core.StackedSimulator(len(fitted))

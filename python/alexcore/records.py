@@ -9,10 +9,13 @@ nothing.
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import json
 import math
+import os
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -20,6 +23,7 @@ import numpy as np
 import pandas as pd
 
 from .atomic import atomic_outputs
+from .keys import check_keys, closest, read_toml
 
 DATA_DIR = Path(__file__).parent / "data"
 CONFIG = tomllib.loads((DATA_DIR / "records.toml").read_text())
@@ -33,6 +37,10 @@ PARQUET_KEY = b"alex-flight-record"
 
 class RecordError(ValueError):
     """A flight record that cannot be used; the message names the file and the line, column or field."""
+
+
+class RecordWarning(UserWarning):
+    """A record that loads but holds something that looks like a mistake (a misspelt metadata key)."""
 
 
 @dataclass(frozen=True)
@@ -170,10 +178,42 @@ class Record:
 
 def require_channels(record: Record, names) -> None:
     """Raise RecordError naming the channels among ``names`` the record lacks (absent, or no sample at all)."""
-    missing = [n for n in names if n not in record.data.columns or not np.any(record.valid(n))]
-    if missing:
-        raise RecordError(f"{record.where.data_file}: record '{record.name}' lacks channel(s) "
-                          f"{', '.join(repr(n) for n in missing)} (has: {', '.join(record.channels)})")
+    absent = [n for n in names if n not in record.data.columns]
+    empty = [n for n in names if n not in absent and not np.any(record.valid(n))]
+    what = ([f"lacks channel(s) {', '.join(map(repr, absent))}"] if absent else []) + \
+        ([f"channel(s) {', '.join(map(repr, empty))} hold no sample at all (every row empty or nan)"] if empty else [])
+    if what:
+        raise RecordError(f"{record.where.data_file}: record '{record.name}' {'; '.join(what)} "
+                          f"(has: {', '.join(record.channels)})")
+
+
+def record_identity(record: Record) -> tuple[Path | None, str]:
+    """(resolved path, SHA-256 of the samples) of a record: its CSV file's bytes for a record read
+    from a file, else the CSV text it would be written as."""
+    if record.source is not None and record.source.is_file():
+        return record.source.resolve(), hashlib.sha256(record.source.read_bytes()).hexdigest()
+    return None, hashlib.sha256(record_csv_text(record).encode()).hexdigest()
+
+
+def check_distinct(train, holdout=()) -> None:
+    """Refuse a record given twice, as two training records or as training and hold-out: twice in
+    the training set it counts its samples twice (every Cramer-Rao std sqrt(2) too small), as its
+    own hold-out it validates nothing. Records are the same if their files resolve to the same path
+    or their samples have the same content (a copy under another name). Records are Record objects
+    or anything read_record reads."""
+    seen: dict = {}
+    for role, recs in (("training", train), ("hold-out", holdout)):
+        for rec in recs:
+            rec = rec if isinstance(rec, Record) else read_record(rec)
+            path, digest = record_identity(rec)
+            label = f"{role} record {rec.where.data_file}"
+            for key, how in ((path, "is the same file as"), (digest, "has the same samples as")):
+                if key is not None and key in seen:
+                    raise RecordError(f"{label} {how} {seen[key]}: each record may be given once "
+                                      f"(a training record given twice makes every Cramer-Rao std "
+                                      f"sqrt(2) too small; its own hold-out validates nothing)")
+            seen.setdefault(path, label)
+            seen.setdefault(digest, label)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -285,6 +325,12 @@ def _validate_values(data: pd.DataFrame, w: Where) -> None:
 
 def _validate_meta(record: Record, rate: float, t: np.ndarray, w: Where) -> None:
     meta, data = record.meta, record.data
+    # Other keys are kept (tools add their own), but one close to a known key is likely a typo.
+    for key in meta:
+        near = None if key in CONFIG["meta_keys"] else closest(key, CONFIG["meta_keys"])
+        if near:
+            warnings.warn(f"{w.field(key)}: not a key of {FORMAT}; did you mean '{near}'? (kept, but not read)",
+                          RecordWarning, stacklevel=2)
     for key in ("flight", "vehicle", "notes"):
         if key in meta and not isinstance(meta[key], str):
             raise RecordError(f"{w.field(key)}: must be a string, got {meta[key]!r}")
@@ -382,15 +428,39 @@ def _validate_maneuvers(meta: dict, rate: float, t: np.ndarray, w: Where) -> Non
 # ---------------------------------------------------------------------------------------------
 # reading
 
+def _open_text(path: Path, what: str):
+    """A text file users give, open for reading (UTF-8, a byte-order mark allowed); RecordError names it."""
+    try:
+        return open(path, newline="", encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise RecordError(f"{path}: no such {what}") from None
+    except IsADirectoryError:
+        raise RecordError(f"{path}: is a directory, not a {what}") from None
+    except ValueError as e:   # a NUL in the name
+        raise RecordError(f"{path!r}: cannot be opened: {e}") from None
+
+
+def _read_text(path: Path, what: str) -> str:
+    with _open_text(path, what) as f:
+        try:
+            return f.read()
+        except UnicodeDecodeError as e:
+            raise _not_utf8(path, e) from None
+
+
+def _not_utf8(path: Path, e: UnicodeDecodeError) -> RecordError:
+    return RecordError(f"{path}: not UTF-8 text (byte {e.start}: {e.reason}); records are UTF-8 "
+                       f"(a file saved as UTF-16 or binary data cannot be read)")
+
+
 def _reject_constant(name):
     raise ValueError(f"non-standard JSON constant {name}")
 
 
-def _load_json(path: Path) -> dict:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise RecordError(f"{path}: no such file") from None
+def read_json(path) -> dict:
+    """A JSON file users give (a record's metadata), strict (no NaN constants); RecordError names the file."""
+    path = Path(path)
+    text = _read_text(path, "file")
     try:
         return json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as e:
@@ -413,33 +483,39 @@ def _parse_column(values: list[str], name: str, where: Where, numeric_only: bool
 
 def _read_table(path: Path, delimiter: str = ","):
     """A delimited text file -> (header, list of text columns, file line of each row)."""
+    with _open_text(path, "file") as f:
+        return _parse_table(path, f, delimiter)
+
+
+def _parse_table(path: Path, f, delimiter: str):
+    reader = csv.reader(f, delimiter=delimiter)
     try:
-        f = open(path, newline="", encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise RecordError(f"{path}: no such file") from None
-    with f:
-        reader = csv.reader(f, delimiter=delimiter)
-        try:
-            header = [h.strip() for h in next(reader)]
-        except StopIteration:
-            raise RecordError(f"{path}: empty file (no header line)") from None
-        if "" in header:
-            raise RecordError(f"{path}: line 1: column {header.index('') + 1} has no name")
-        dup = sorted({h for h in header if header.count(h) > 1})
-        if dup:
-            raise RecordError(f"{path}: line 1: column(s) {', '.join(map(repr, dup))} appear more than once")
-        rows, lines = [], []
-        try:
-            for row in reader:
-                if not row:
-                    continue   # a blank line holds no sample
-                if len(row) != len(header):
-                    raise RecordError(f"{path}: line {reader.line_num}: {len(row)} fields, but the header has "
-                                      f"{len(header)} (truncated or malformed line)")
-                rows.append(row)
-                lines.append(reader.line_num)
-        except csv.Error as e:
-            raise RecordError(f"{path}: line {reader.line_num}: {e}") from None
+        header = [h.strip() for h in next(reader)]
+    except StopIteration:
+        raise RecordError(f"{path}: empty file (no header line)") from None
+    except UnicodeDecodeError as e:
+        raise _not_utf8(path, e) from None
+    except csv.Error as e:
+        raise RecordError(f"{path}: line 1: {e}") from None
+    if "" in header:
+        raise RecordError(f"{path}: line 1: column {header.index('') + 1} has no name")
+    dup = sorted({h for h in header if header.count(h) > 1})
+    if dup:
+        raise RecordError(f"{path}: line 1: column(s) {', '.join(map(repr, dup))} appear more than once")
+    rows, lines = [], []
+    try:
+        for row in reader:
+            if not row:
+                continue   # a blank line holds no sample
+            if len(row) != len(header):
+                raise RecordError(f"{path}: line {reader.line_num}: {len(row)} fields, but the header has "
+                                  f"{len(header)} (truncated or malformed line)")
+            rows.append(row)
+            lines.append(reader.line_num)
+    except UnicodeDecodeError as e:
+        raise _not_utf8(path, e) from None
+    except csv.Error as e:
+        raise RecordError(f"{path}: line {reader.line_num}: {e}") from None
     columns = [list(c) for c in zip(*rows)] if rows else [[] for _ in header]
     return header, columns, np.array(lines, dtype=np.int64)
 
@@ -447,7 +523,12 @@ def _read_table(path: Path, delimiter: str = ","):
 def record_files(stem_or_path) -> list[Path]:
     """The files of the record at this name: ``[NAME.parquet]``, or ``[NAME.csv, NAME.json]`` for a
     stem, NAME.csv or NAME.json (a stem keeps any dots in its name: ``F07.v2`` -> ``F07.v2.csv``)."""
-    p = Path(stem_or_path)
+    text = os.fspath(stem_or_path)
+    p = Path(text)
+    if not text.strip() or text.endswith(os.sep) or p.name in ("", ".", ".."):
+        raise RecordError(f"record {text!r}: no file name (give a stem dir/NAME, NAME.csv, NAME.json or NAME.parquet)")
+    if "\0" in text:
+        raise RecordError(f"record {text!r}: a NUL character cannot be in a file name")
     if p.name.endswith(".truth.json"):
         raise RecordError(f"{p}: is a synthetic record's truth, which readers never read; give the record "
                           f"{p.name[:-len('.truth.json')]} instead")
@@ -463,7 +544,7 @@ def read_record(stem_or_path) -> Record:
     if len(files) == 1:
         return _read_parquet(files[0])
     csv_path, json_path = files
-    meta = _load_json(json_path)
+    meta = read_json(json_path)
     header, columns, lines = _read_table(csv_path)
     where = Where(str(csv_path), str(json_path), lines)
     data = pd.DataFrame({h: _parse_column(col, h, where, h in CHANNELS) for h, col in zip(header, columns)},
@@ -575,20 +656,32 @@ def load_mapping(path) -> dict:
     """A mapping file (TOML, or JSON by its suffix): ``[columns]`` (see parse_mapping), optional
     ``rate_hz``, ``delimiter``, ``keep_unmapped`` and ``[meta]``. Returns the parsed table."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise RecordError(f"{path}: no such mapping file") from None
-    try:
-        spec = json.loads(text) if path.suffix == ".json" else tomllib.loads(text)
-    except (ValueError, tomllib.TOMLDecodeError) as e:
-        raise RecordError(f"{path}: malformed mapping file: {e}") from None
-    unknown = set(spec) - {"columns", "rate_hz", "delimiter", "keep_unmapped", "meta"}
-    if unknown:
-        raise RecordError(f"{path}: unknown key(s) {', '.join(sorted(unknown))} (known: columns, rate_hz, "
-                          f"delimiter, keep_unmapped, meta)")
+    if path.suffix == ".json":
+        try:
+            spec = json.loads(_read_text(path, "mapping file"), parse_constant=_reject_constant)
+        except ValueError as e:
+            raise RecordError(f"{path}: malformed mapping file: {e}") from None
+    else:
+        spec = read_toml(path, RecordError, "mapping file")
+    if not isinstance(spec, dict):
+        raise RecordError(f"{path}: a mapping file holds a table, got {spec!r}")
+    check_keys(spec, ("columns", "rate_hz", "delimiter", "keep_unmapped", "meta"), f"{path}: top level", RecordError)
     parse_mapping(spec.get("columns"), str(path))
+    rate = spec.get("rate_hz")
+    if rate is not None and not (_number(rate) and rate > 0):
+        raise RecordError(f"{path}: field 'rate_hz': must be a positive number (Hz), got {rate!r}")
+    if not isinstance(spec.get("keep_unmapped", True), bool):
+        raise RecordError(f"{path}: field 'keep_unmapped': must be true or false, got {spec['keep_unmapped']!r}")
+    if not isinstance(spec.get("meta", {}), dict):
+        raise RecordError(f"{path}: field 'meta': must be a table, got {spec['meta']!r}")
+    _check_delimiter(spec.get("delimiter", ","), f"{path}: field 'delimiter'")
     return spec
+
+
+def _check_delimiter(delimiter, where: str) -> None:
+    if not (isinstance(delimiter, str) and len(delimiter) == 1 and delimiter not in "\r\n\""):
+        raise RecordError(f"{where}: the delimiter must be one character (not a quote or line break), "
+                          f"got {delimiter!r}")
 
 
 def read_csv_mapped(path, mapping: dict, rate_hz: float | None = None, meta: dict | None = None,
@@ -602,6 +695,7 @@ def read_csv_mapped(path, mapping: dict, rate_hz: float | None = None, meta: dic
     Unmapped columns are kept under their own names unless ``keep_unmapped`` is false."""
     path = Path(path)
     cols = parse_mapping(mapping, "<mapping>")
+    _check_delimiter(delimiter, "delimiter")
     header, columns, lines = _read_table(path, delimiter)
     where = Where(str(path), f"{path} (metadata)", lines, {n: c for n, (c, _) in cols.items() if c != n})
     by_name = dict(zip(header, columns))
@@ -625,7 +719,7 @@ def read_csv_mapped(path, mapping: dict, rate_hz: float | None = None, meta: dic
     full.update(meta or {})
     if rate_hz is None:
         rate_hz = full.get("rate_hz") or _infer_rate(data["t"], where)
-    full["rate_hz"] = float(rate_hz)
+    full["rate_hz"] = float(rate_hz) if _number(rate_hz) else rate_hz   # else validation names it
     full["time_offset_s"] = offset
     return Record(pd.DataFrame(data), full, None, where)
 
