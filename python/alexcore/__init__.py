@@ -5,10 +5,11 @@ does configuration, I/O, orchestration and plots. The multibody API mirrors
 Pinocchio's: ``data = model.create_data()``, ``rnea(model, data, q, v, a)``.
 """
 from ._core import (Data, InputTable, Model, ModelBuilder, ModelError, SimulationError, SimulationOptions, System,
-                    aba, body_jacobian, crba, difference, forward_kinematics, integrate, kinetic_energy,
-                    lock_relative_motion, momentum, neutral, nonlinear_effects, normalize, point_acceleration,
-                    point_jacobian, point_position, point_velocity, potential_energy, rnea, simulate_dae,
-                    tangent_map)
+                    lock_relative_motion, simulate_dae)
+# The multibody functions, with ModelError naming a malformed argument (alexcore.multibody).
+from .multibody import (aba, body_jacobian, crba, difference, forward_kinematics, integrate, kinetic_energy,
+                        momentum, neutral, nonlinear_effects, normalize, point_acceleration, point_jacobian,
+                        point_position, point_velocity, potential_energy, rnea, tangent_map)
 from .model import ModelDescription, ModelFileError, alex_model, alex_model_description, load_model, to_mjcf
 from .system import SimulationResult, SystemDescription, alex_system, load_system
 
