@@ -1,4 +1,5 @@
-"""Whole-or-nothing output files: write to temporary files beside the targets, then os.replace."""
+"""Output files: checked before the work (prepare_output), written whole or not at all (atomic_outputs:
+temporary files beside the targets, then os.replace)."""
 from __future__ import annotations
 
 import os
@@ -6,6 +7,49 @@ import shutil
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
+
+
+class OutputError(ValueError):
+    """An output destination that cannot be written; the message names it."""
+
+
+def prepare_output(dest, directory: bool = False) -> Path:
+    """Check an output destination before the work that fills it starts, so that a bad one fails
+    at once rather than after a long computation; returns it as a Path.
+
+    ``directory``: dest is a directory to write into, else a file to write. Missing directories
+    (dest, or the file's) are created. OutputError names dest when it is empty, names a file where
+    a directory is wanted or a directory where a file is, or lies in a directory that cannot be
+    written."""
+    text = os.fspath(dest)
+    if not text.strip():
+        raise OutputError(f"output {text!r}: empty name")
+    if "\0" in text:
+        raise OutputError(f"output {text!r}: a NUL character cannot be in a file name")
+    path = Path(text)
+    if not directory and (text.endswith(os.sep) or path.name in ("", ".", "..")):
+        raise OutputError(f"output '{text}': names a directory, but a file name is wanted")
+    if path.is_dir() != directory and path.exists():
+        want, got = ("a directory", "a file") if directory else ("a file", "a directory")
+        raise OutputError(f"output '{text}': is {got}, but {want} is wanted")
+    folder = path if directory else path.parent
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):   # the surest test of writability (root ignores modes)
+            pass
+    except (FileExistsError, NotADirectoryError):
+        raise OutputError(f"output '{text}': '{_existing_file(folder)}' is a file, not a directory") from None
+    except OSError as e:
+        raise OutputError(f"output '{text}': cannot write in '{folder}': {e.strerror}") from None
+    return path
+
+
+def _existing_file(folder: Path) -> Path:
+    """The first component of folder that exists as a non-directory."""
+    for p in [*reversed(folder.parents), folder]:
+        if p.exists() and not p.is_dir():
+            return p
+    return folder
 
 
 def _umask() -> int:

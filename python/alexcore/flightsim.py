@@ -41,9 +41,25 @@ def initial_heading(record: Record, window_s: float = CONFIG["heading_window_s"]
     return float(math.atan2(np.sin(psi[ok]).mean(), np.cos(psi[ok]).mean()))
 
 
+def check_duration(duration) -> float:
+    """A flight's duration [s]: a positive, finite number up to max_duration_s (data/flightsim.toml)."""
+    top = CONFIG["max_duration_s"]
+    if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not 0 < duration <= top:
+        raise ValueError(f"duration must be a number of seconds in (0, {top:g}] (max_duration_s of "
+                         f"data/flightsim.toml), got {duration!r}")
+    return float(duration)
+
+
+def check_seed(seed) -> int:
+    """A random seed: an integer >= 0 (numpy's SeedSequence takes no negative seed)."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    return int(seed)
+
+
 def seeds(seed: int) -> tuple[int, int]:
     """Independent seeds of the flight (turbulence) and of the sensors (noise, dropouts) from one seed."""
-    a, b = np.random.SeedSequence(int(seed)).generate_state(2) & 0x7FFFFFFF   # fit a C int
+    a, b = np.random.SeedSequence(check_seed(seed)).generate_state(2) & 0x7FFFFFFF   # fit a C int
     return int(a), int(b)
 
 
@@ -65,6 +81,10 @@ def _jsonable(value):
 def _flight_plan(source, duration, heading, meta_template: dict):
     """(t, delta_l, delta_r, meta, heading, card name, inputs_from) of a card or a record."""
     meta = dict(meta_template)
+    if duration is not None:
+        duration = check_duration(duration)
+    if heading is not None and not math.isfinite(heading):
+        raise ValueError(f"heading must be a finite angle, got {heading!r}")
     if isinstance(source, Record):
         t, dl, dr = inputs_from_record(source)
         if duration is not None:
@@ -144,19 +164,25 @@ def simulate_record(source: Card | Record | str, duration: float | None = None, 
     return record, truth
 
 
+def simulation_files(dest) -> list:
+    """[NAME.csv, NAME.json, NAME.truth.json] of the stem dest (NAME, NAME.csv or NAME.json)."""
+    from pathlib import Path
+
+    from .records import record_files
+    csv_path, json_path = record_files(dest)
+    return [csv_path, json_path, Path(f"{csv_path.with_suffix('')}.truth.json")]
+
+
 def write_simulation(record: Record, truth: dict, dest) -> list:
     """Write NAME.csv + NAME.json (write_record) and NAME.truth.json (whole or not at all);
     dest is the stem NAME (a path). Returns the paths written."""
     import json
-    from pathlib import Path
 
     from .atomic import atomic_outputs
     from .records import write_record
     text = json.dumps(truth, indent=1, allow_nan=False) + "\n"   # fails here, before any file is written
-    stem = Path(dest)
-    stem = stem.with_suffix("") if stem.suffix in (".csv", ".json") else stem
-    paths = write_record(record, stem)
-    truth_path = Path(f"{stem}.truth.json")
+    *pair, truth_path = simulation_files(dest)
+    paths = write_record(record, pair[0])
     with atomic_outputs(truth_path) as (tmp,):
         tmp.write_text(text, encoding="utf-8")
     return [*paths, truth_path]

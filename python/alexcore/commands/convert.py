@@ -21,14 +21,21 @@ def add_parser(sub):
 
 
 def _column_arg(text):
+    """CHANNEL=COLUMN[:UNIT]: a ':' always starts the unit (a column whose name holds ':' is mapped
+    in a --mapping file)."""
+    from ..keys import closest
     from ..records import UNITS, RecordError
     name, eq, column = text.partition("=")
     if not eq or not name or not column:
         raise RecordError(f"--column {text!r}: expected CHANNEL=COLUMN[:UNIT]")
     head, colon, unit = column.rpartition(":")
-    if colon and unit in UNITS:
-        return name, {"column": head, "unit": unit}
-    return name, column
+    if not colon:
+        return name, column
+    if not head or unit not in UNITS:
+        near = closest(unit, UNITS)
+        raise RecordError(f"--column {text!r}: unknown unit {unit!r}" + (f" (did you mean '{near}'?)" if near else "")
+                          + f"; known: {', '.join(UNITS)} (a column name holding ':' goes in a --mapping file)")
+    return name, {"column": head, "unit": unit}
 
 
 def _meta_arg(path):
@@ -56,7 +63,10 @@ def _mapped(args):
 
 
 def run(args):
+    from ..atomic import prepare_output
     from ..records import Record, RecordError, read_record, record_files, write_record
+    for path in record_files(args.out):
+        prepare_output(path)
     if args.mapping or args.column:
         rec = _mapped(args)
     elif args.rate or args.delimiter:

@@ -18,13 +18,12 @@ def add_parser(sub):
 
 def run(args):
     import alexcore as ac
-    from ..atomic import atomic_outputs
+    from ..atomic import atomic_outputs, prepare_output
     from ..fitting import fit_records
     from ..flight import Flight
     from ..modes import trim_modes
     from ..plots_fit import plot_fit
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = prepare_output(args.out, directory=True)
     say = lambda m: print(f"[demo] {m}", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
     flight = Flight.build()

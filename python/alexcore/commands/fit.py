@@ -18,9 +18,10 @@ def add_parser(sub):
 
 
 def run(args):
-    from ..atomic import atomic_outputs
+    from ..atomic import atomic_outputs, prepare_output
     from ..fitting import fit_records
     from ..plots_fit import plot_fit
+    out = prepare_output(args.out, directory=True)
     params = [s for s in args.params.split(",") if s]
     channels = [s for s in args.channels.split(",")] if args.channels else None
     fit = fit_records(args.records, params=params, channels=channels, effects=args.effects, holdout=args.holdout)
@@ -28,8 +29,6 @@ def run(args):
     if fit.holdout:
         print(f"hold-out cost {fit.holdout['cost']:.4f} per sample; " +
               ", ".join(f"{c} rms {s['rms']:.4g}" for c, s in fit.holdout["channels"].items()))
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     with atomic_outputs(out / "fit.json", out / "fit.png") as (js, png):
         js.write_text(json.dumps(fit.to_json(), indent=1))
         plot_fit(fit, png)

@@ -13,10 +13,12 @@ def add_parser(sub):
 
 
 def run(args):
-    from ..atomic import atomic_outputs
+    from ..atomic import atomic_outputs, prepare_output
     from ..flight import Flight
     from ..modes import modes, suspended_equilibrium, trim_modes
     from ..system import load_system
+    if args.json:
+        prepare_output(args.json)
     if args.condition == "trim":
         result = trim_modes(Flight.build(model_file=args.model))
         title = "glide trim, aerodynamics on"

@@ -13,8 +13,9 @@ def add_parser(sub):
 
 
 def run(args):
+    from ..atomic import prepare_output
     from ..plots import plot_record_figure
     from ..records import read_record
     records = [read_record(r) for r in args.records]
-    out = args.out or f"{records[0].name}_{args.fig}.png"
+    out = prepare_output(args.out if args.out is not None else f"{records[0].name}_{args.fig}.png")
     print(plot_record_figure(records, args.fig, out))

@@ -13,7 +13,9 @@ def add_parser(sub):
 def run(args):
     import sys
 
+    from alexcore.atomic import prepare_output
     from alexcore.reconstruction import reconstruct, write_reconstruction
+    prepare_output(args.out, directory=True)
     options = {"estimate_scale_factors": True} if args.scale_factors else None
     r = reconstruct(args.name, options, data_dir=args.data)
     print(f"reconstructed {r.name}: {len(r.channels)} samples in {r.elapsed_s:.3f} s", file=sys.stderr)

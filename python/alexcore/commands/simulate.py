@@ -1,5 +1,20 @@
 """alexcore simulate: a synthetic flight record (NAME.csv, NAME.json, NAME.truth.json) from a
 maneuver card, or from the strokes of an existing record."""
+import argparse
+
+
+def _checked(check, convert):
+    """An argparse type: convert the text, then the library's check (flightsim), so that a bad
+    value is refused before any work, by argparse naming the option."""
+    def parse(text):
+        from .. import flightsim
+        value = convert(text)   # a ValueError here: argparse says "invalid <type> value"
+        try:
+            return getattr(flightsim, check)(value)
+        except ValueError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
+    parse.__name__ = convert.__name__   # argparse names the type in "invalid <name> value"
+    return parse
 
 
 def add_parser(sub):
@@ -8,11 +23,13 @@ def add_parser(sub):
     src.add_argument("--card", help="built-in card (A, B, trim, turns, doublet, symmetric, standard) or a card file")
     src.add_argument("--inputs", metavar="RECORD", help="fly the commanded strokes of this record (stem, NAME.csv, "
                                                         "NAME.json or NAME.parquet), from trim at its initial heading")
-    p.add_argument("--duration", type=float, help="seconds to fly (default: the card's or the record's length)")
+    p.add_argument("--duration", type=_checked("check_duration", float),
+                   help="seconds to fly (default: the card's or the record's length)")
     p.add_argument("--effects", action="append", default=[], metavar="ID[:param=value,...]",
                    help="switch an effect on (repeatable), e.g. actuator_lag:tau_s=0.3,delay_s=0.1 or imu_bias "
                         "(defaults); see docs/effects.md")
-    p.add_argument("--seed", type=int, default=0, help="random seed of turbulence and sensor noise (default 0)")
+    p.add_argument("--seed", type=_checked("check_seed", int), default=0,
+                   help="random seed of turbulence and sensor noise (default 0)")
     p.add_argument("--heading", type=float, metavar="DEG", help="initial heading [deg] (default: 0 for a card, "
                                                                  "the record's for --inputs)")
     p.add_argument("--out", required=True, metavar="NAME", help="output stem: writes NAME.csv, NAME.json, NAME.truth.json")
@@ -23,8 +40,11 @@ def run(args):
     import math
     from pathlib import Path
 
-    from ..flightsim import simulate_record, write_simulation
+    from ..atomic import prepare_output
+    from ..flightsim import simulate_record, simulation_files, write_simulation
     from ..records import read_record
+    for path in simulation_files(args.out):
+        prepare_output(path)
     source = read_record(args.inputs) if args.inputs else args.card
     heading = None if args.heading is None else math.radians(args.heading)
     out = Path(args.out)

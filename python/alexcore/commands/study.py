@@ -11,7 +11,9 @@ def add_parser(sub):
 
 
 def run(args):
+    from ..atomic import prepare_output
     from ..flightsim import stderr_progress
+    prepare_output(args.out, directory=True)
     from ..studies import CONFIG, markdown, run_study
     tables = run_study(args.which, args.out, workers=args.workers or CONFIG["workers"], progress=stderr_progress)
     for name, table in tables.items():

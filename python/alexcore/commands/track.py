@@ -1,9 +1,5 @@
 """alexcore track: the canopy markers and relative motion from the on-board video."""
-import json
-import os
 import sys
-import tempfile
-from pathlib import Path
 
 
 def add_parser(sub):
@@ -16,32 +12,28 @@ def add_parser(sub):
 
 
 def run(args):
+    from alexcore.atomic import atomic_outputs, prepare_output
+    from alexcore.records import read_json
     from alexcore.video import COASTED, LOST, TRACKED, track
-    try:
-        meta = json.loads(Path(args.record).read_text())
-    except json.JSONDecodeError as e:
-        raise ValueError(f"{args.record}: not valid JSON ({e})") from None
+    outputs = [prepare_output(args.out)] + ([prepare_output(args.plot)] if args.plot else [])
+    if len({p.resolve() for p in outputs}) < len(outputs):
+        raise ValueError(f"track: --out and --plot name the same file {args.out}")
+    meta = read_json(args.record)
 
     def progress(done, total):
         print(f"track: frame {done}/{total}", file=sys.stderr, flush=True)
 
     df = track(args.video, meta, progress=progress)
-    out = Path(args.out)
-    fd, tmp = tempfile.mkstemp(dir=out.parent or ".", prefix=f".{out.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            df.to_csv(f, index=False, float_format="%.7g")
-        os.replace(tmp, out)
-    except BaseException:
-        os.unlink(tmp)
-        raise
+    with atomic_outputs(*outputs) as temps:   # the CSV and the plot appear together or not at all
+        df.to_csv(temps[0], index=False, float_format="%.7g")
+        if args.plot:
+            plot(df, temps[1])
     q = df["quality"].value_counts()
     good = df["quality"] == TRACKED
-    print(f"{out}: {len(df)} frames, {q.get(TRACKED, 0)} tracked, {q.get(COASTED, 0)} coasted, "
+    print(f"{args.out}: {len(df)} frames, {q.get(TRACKED, 0)} tracked, {q.get(COASTED, 0)} coasted, "
           f"{q.get(LOST, 0)} lost; PnP residual {df.loc[good, 'reprojection_px'].median():.3f} px (median), "
           f"pair yaw disagreement {df.loc[good, 'pair_dpsi'].abs().max():.4f} rad (max)")
     if args.plot:
-        plot(df, args.plot)
         print(f"{args.plot}: plot written")
 
 
@@ -57,5 +49,5 @@ def plot(df, path):
     axes[3].set_yticks([0, 1, 2], ["tracked", "coasted", "lost"])
     axes[3].set_xlabel("t [s]")
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, format="png", dpi=100)
     plt.close(fig)
