@@ -459,6 +459,8 @@ def _reject_constant(name):
 
 def read_json(path) -> dict:
     """A JSON file users give (a record's metadata), strict (no NaN constants); RecordError names the file."""
+    if not os.fspath(path).strip():
+        raise RecordError(f"JSON file {os.fspath(path)!r}: empty name")
     path = Path(path)
     text = _read_text(path, "file")
     try:
