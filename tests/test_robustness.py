@@ -229,6 +229,21 @@ def test_check_distinct_refuses_a_record_given_twice(small, tmp_path):
         check_distinct([small, copy])
     with pytest.raises(ac.RecordError, match="same samples"):   # records in memory: by their samples
         check_distinct([rec], [ac.Record(rec.data.copy(), dict(rec.meta))])
+    ac.write_record(rec, tmp_path / "copy.parquet")
+    crlf = tmp_path / "crlf"
+    crlf.with_suffix(".csv").write_bytes(small.with_suffix(".csv").read_bytes().replace(b"\n", b"\r\n"))
+    crlf.with_suffix(".json").write_bytes(small.with_suffix(".json").read_bytes())
+    for twin in (tmp_path / "copy.parquet", crlf):
+        with pytest.raises(ac.RecordError, match="has the same samples as training record"):
+            check_distinct([small], [twin])
+
+
+def test_cpp_text_formats_refuse_unknown_keys():
+    text = ac.serialize_system(ac.load_system().system)
+    with pytest.raises(ac.ModelError, match="line 5: expected 'parent', got 'dampnig'"):
+        ac.deserialize_system(text.replace("  parent", "  dampnig", 1))
+    with pytest.raises(ac.ModelError, match="unknown force element type 'joint_spring_dampr'"):
+        ac.deserialize_system(text.replace("joint_spring_damper", "joint_spring_dampr", 1))
 
 
 def test_fit_refuses_a_record_given_twice_before_any_work(small, monkeypatch):

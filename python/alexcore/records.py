@@ -188,19 +188,19 @@ def require_channels(record: Record, names) -> None:
 
 
 def record_identity(record: Record) -> tuple[Path | None, str]:
-    """(resolved path, SHA-256 of the samples) of a record: its CSV file's bytes for a record read
-    from a file, else the CSV text it would be written as."""
-    if record.source is not None and record.source.is_file():
-        return record.source.resolve(), hashlib.sha256(record.source.read_bytes()).hexdigest()
-    return None, hashlib.sha256(record_csv_text(record).encode()).hexdigest()
+    """(resolved path of its file or None, SHA-256 of its column names and samples): the samples'
+    hash is the same for a copy under another name, in another format or with other line endings."""
+    digest = hashlib.sha256("\0".join(map(str, record.data.columns)).encode())
+    digest.update(pd.util.hash_pandas_object(record.data, index=False).to_numpy().tobytes())
+    return (record.source.resolve() if record.source is not None else None), digest.hexdigest()
 
 
 def check_distinct(train, holdout=()) -> None:
     """Refuse a record given twice, as two training records or as training and hold-out: twice in
     the training set it counts its samples twice (every Cramer-Rao std sqrt(2) too small), as its
     own hold-out it validates nothing. Records are the same if their files resolve to the same path
-    or their samples have the same content (a copy under another name). Records are Record objects
-    or anything read_record reads."""
+    or their samples are the same (record_identity: a copy under another name or format). Records
+    are Record objects or anything read_record reads."""
     seen: dict = {}
     for role, recs in (("training", train), ("hold-out", holdout)):
         for rec in recs:
