@@ -160,6 +160,7 @@ def test_unknown_unit_in_column_mapping(small, tmp_path, capsys):
     (["--card", "trim", "--duration", "ten"], r"argument --duration: invalid float value: 'ten'"),
     (["--card", "trim", "--seed", "-1"], r"argument --seed: seed must be an integer >= 0, got -1"),
     (["--card", "trim", "--seed", "1.5"], r"argument --seed: invalid int value: '1.5'"),
+    (["--card", "trim", "--heading", "nan"], r"argument --heading: must be a finite number, got 'nan'"),
 ])
 def test_simulate_arguments_name_the_option(tmp_path, capsys, argv, message):
     with pytest.raises(SystemExit) as e:

@@ -30,6 +30,13 @@ class ModelFileError(ValueError):
     """A model file that cannot be read; the message names the file and the entry."""
 
 
+def _real(x) -> bool:
+    return isinstance(x, numbers.Real) and not isinstance(x, bool) and math.isfinite(x)
+
+
+_SEQUENCE = (list, tuple, np.ndarray)   # TOML gives lists; dicts made in Python may hold arrays
+
+
 def keys(table, known, where: str) -> dict:
     """The table, after checking it is one and holds only known keys (ModelFileError naming where)."""
     check_keys(check_table(table, where, ModelFileError), known, where, ModelFileError)
@@ -41,13 +48,6 @@ def tables(value, where: str) -> list:
     if not (isinstance(value, _SEQUENCE) and all(isinstance(v, dict) for v in value)):
         raise ModelFileError(f"{where}: must be an array of tables ([[...]]), got {value!r}")
     return value
-
-
-def _real(x) -> bool:
-    return isinstance(x, numbers.Real) and not isinstance(x, bool) and math.isfinite(x)
-
-
-_SEQUENCE = (list, tuple, np.ndarray)   # TOML gives lists; dicts made in Python may hold arrays
 
 
 def number(value, where: str) -> float:
