@@ -170,6 +170,17 @@ def test_simulate_arguments_name_the_option(tmp_path, capsys, argv, message):
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.parametrize("argv, message", [
+    (["convert", "x", "--out", "y", "--rate", "0"], r"argument --rate: must be a positive number, got '0'"),
+    (["convert", "x", "--out", "y", "--rate", "nan"], r"argument --rate: must be a positive number, got 'nan'"),
+    (["demo", "--offset", "inf"], r"argument --offset: must be a finite number, got 'inf'"),
+])
+def test_numeric_options_name_the_option(capsys, argv, message):
+    with pytest.raises(SystemExit):
+        main(argv)
+    assert re.search(message, capsys.readouterr().err)
+
+
 def test_simulate_negative_duration_with_inputs_is_refused(small, tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["simulate", "--inputs", str(small), "--duration", "-5", "--out", str(tmp_path / "x")])

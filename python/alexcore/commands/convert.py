@@ -3,6 +3,8 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
+from . import positive_number
+
 
 def add_parser(sub):
     p = sub.add_parser("convert", help="convert a flight record, or import a plain CSV with a column mapping",
@@ -13,7 +15,7 @@ def add_parser(sub):
     p.add_argument("--mapping", help="mapping file (TOML or JSON) for a plain CSV; see docs/records.md")
     p.add_argument("--column", action="append", default=[], metavar="CHANNEL=COLUMN[:UNIT]",
                    help="map a plain CSV's column, e.g. psi=Heading:deg (repeatable; overrides --mapping)")
-    p.add_argument("--rate", type=float, help="row rate in Hz (default: from the mapping, or inferred)")
+    p.add_argument("--rate", type=positive_number, help="row rate in Hz (default: from the mapping, or inferred)")
     p.add_argument("--meta", help="JSON file merged into the metadata (channel_rate_hz, noise_std, maneuvers ...), "
                                   "for a plain CSV or a record")
     p.add_argument("--delimiter", help="field delimiter of a plain CSV (default ',')")

@@ -7,12 +7,14 @@ import sys
 import time
 from pathlib import Path
 
+from . import number
+
 
 def add_parser(sub):
     p = sub.add_parser("demo", help="simulate, fit and report on the built-in ALEX model")
     p.add_argument("--out", default="alexcore-demo", help="output directory (default: alexcore-demo)")
     p.add_argument("--params", default="lateral", help="parameters or groups to fit (default: lateral)")
-    p.add_argument("--offset", type=float, default=0.2, help="relative offset of the fit's start values (0.2)")
+    p.add_argument("--offset", type=number, default=0.2, help="relative offset of the fit's start values (0.2)")
     p.set_defaults(func=run)
 
 

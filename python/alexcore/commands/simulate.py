@@ -1,7 +1,8 @@
 """alexcore simulate: a synthetic flight record (NAME.csv, NAME.json, NAME.truth.json) from a
 maneuver card, or from the strokes of an existing record."""
 import argparse
-import math
+
+from . import number
 
 
 def _checked(check, convert):
@@ -18,16 +19,6 @@ def _checked(check, convert):
     return parse
 
 
-def _finite(text):
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
-    return value
-
-
 def add_parser(sub):
     p = sub.add_parser("simulate", help="fly a maneuver card (or a record's strokes) and write a synthetic record")
     src = p.add_mutually_exclusive_group(required=True)
@@ -41,7 +32,7 @@ def add_parser(sub):
                         "(defaults); see docs/effects.md")
     p.add_argument("--seed", type=_checked("check_seed", int), default=0,
                    help="random seed of turbulence and sensor noise (default 0)")
-    p.add_argument("--heading", type=_finite, metavar="DEG", help="initial heading [deg] (default: 0 for a card, "
+    p.add_argument("--heading", type=number, metavar="DEG", help="initial heading [deg] (default: 0 for a card, "
                                                                  "the record's for --inputs)")
     p.add_argument("--out", required=True, metavar="NAME", help="output stem: writes NAME.csv, NAME.json, NAME.truth.json")
     p.set_defaults(func=run)
