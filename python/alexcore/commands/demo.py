@@ -7,24 +7,25 @@ import sys
 import time
 from pathlib import Path
 
+from . import number
+
 
 def add_parser(sub):
     p = sub.add_parser("demo", help="simulate, fit and report on the built-in ALEX model")
     p.add_argument("--out", default="alexcore-demo", help="output directory (default: alexcore-demo)")
     p.add_argument("--params", default="lateral", help="parameters or groups to fit (default: lateral)")
-    p.add_argument("--offset", type=float, default=0.2, help="relative offset of the fit's start values (0.2)")
+    p.add_argument("--offset", type=number, default=0.2, help="relative offset of the fit's start values (0.2)")
     p.set_defaults(func=run)
 
 
 def run(args):
     import alexcore as ac
-    from ..atomic import atomic_outputs
+    from ..atomic import atomic_outputs, prepare_output
     from ..fitting import fit_records
     from ..flight import Flight
     from ..modes import trim_modes
     from ..plots_fit import plot_fit
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = prepare_output(args.out, directory=True)
     say = lambda m: print(f"[demo] {m}", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
     flight = Flight.build()
