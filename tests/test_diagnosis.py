@@ -211,3 +211,9 @@ def test_dask_scheduler_gives_the_local_result(no_truth):
     assert report["verdict"]["effects"] == local["verdict"]["effects"]
     costs = lambda r: {c["effect"]: c["holdout_cost"] for c in r["candidates"]}
     assert costs(report) == pytest.approx(costs(local), rel=1e-9)
+
+
+def test_a_record_given_as_its_own_holdout_is_refused():
+    train, _ = pair("nominal")
+    with pytest.raises(RecordError, match="given once"):
+        diagnose(train, train, effects=["steady_wind"], progress=False)

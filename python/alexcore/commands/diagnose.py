@@ -1,6 +1,5 @@
 """alexcore diagnose: where the sim-to-real gap lies, which effects explain it, what remains."""
 import sys
-from pathlib import Path
 
 from ..parallel import worker_count
 
@@ -25,13 +24,10 @@ def _names(text):
 
 
 def run(args):
-    from ..atomic import atomic_outputs
+    from ..atomic import atomic_outputs, prepare_output
     from ..diagnosis import diagnose
     from ..diagnosis.report import write_html
-    out = Path(args.out)
-    if not args.out or (out.exists() and not out.is_dir()):
-        raise ValueError(f"--out must name a directory, not {args.out!r}")
-    out.mkdir(parents=True, exist_ok=True)
+    out = prepare_output(args.out, directory=True)
     result = diagnose(args.train, args.holdout, effects=_names(args.effects), channels=_names(args.channels),
                       scheduler=args.scheduler, max_workers=args.workers, max_steps=args.max_steps)
     with atomic_outputs(out / "diagnosis.json", out / "report.html") as (js, page):

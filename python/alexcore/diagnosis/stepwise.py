@@ -21,6 +21,7 @@ import numpy as np
 from ..fitting import _records, fit_records, simulate_records
 from ..flight import Flight
 from ..parallel import require_dask, worker_processes
+from ..records import check_distinct
 from . import candidates as cd
 from . import statistics as st
 from .channels import applicable, judged_channels
@@ -162,6 +163,7 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
     say = _say if progress else (lambda m: None)
     t_start = time.perf_counter()
     train, holdout = _records(train), _records(holdout)
+    check_distinct(train, holdout)
     channels = judged_channels(train, holdout, channels)
     names, skipped = applicable(ALL_EFFECTS if effects is None else list(effects), channels, train + holdout)
     for name, why in skipped.items():
