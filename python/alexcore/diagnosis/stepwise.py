@@ -187,13 +187,18 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
     with _executor(scheduler, max_workers, max(len(deterministic), 1)) as (pool, n_parallel):
         for k in range(1, max_steps + 1):
             remaining = [n for n in deterministic if n not in model.effects]
-            with_turbulence = "turbulence" in names
+            # Turbulence at step 1 beside the refits (the one-step ranking is complete), later only
+            # when no deterministic candidate is admissible: its filter is the slowest judgement.
+            with_turbulence = "turbulence" in names and k == 1
             entries, made = _step(k, model, remaining, with_turbulence, pool, n_parallel, train, holdout,
                                   blks, channels, say)
             if first_step is None:
                 first_step = entries
             admissible = [e for e in entries if e["significant"] and e["plausible"] and e["effect"] != "turbulence"]
-            if not admissible and with_turbulence:
+            if not admissible and "turbulence" in names:
+                if not with_turbulence:
+                    entry, made["turbulence"] = cd.turbulence(model, blks, channels, say)
+                    entries.append(entry)
                 admissible = [e for e in entries if e["effect"] == "turbulence" and e["significant"]]
             if not admissible:
                 break
