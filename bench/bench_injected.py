@@ -72,9 +72,22 @@ def fly(d: Path, spec=(), seed=0, params=None, model=None):
     return paths
 
 
-def judge(label, source, truth, train, holdout, candidates, a, mode):
-    rep = diagnose([train], [holdout], effects=candidates, progress=False, scheduler=a.scheduler).report
-    v = rep["verdict"]
+def withheld_verdict(rep, truth):
+    """The verdict with the true effects withheld, when the full run already holds it: the steps
+    are deterministic (the bootstrap draws are seeded by candidate and step, not by the list), so
+    if no other candidate was admissible at step 1, the selection without the true effects ends
+    there with no effect and the baseline's gap. None: it must be run."""
+    first = rep["steps"][0]["candidates"] if rep["steps"] else rep["candidates"]
+    others = [c for c in first if c["effect"] not in truth and c["significant"] and c.get("plausible", True)]
+    if others or not {c["effect"] for c in first} >= set(ALL_EFFECTS) - set(truth):
+        return None
+    gap = rep["noise_floor"]["baseline_gap"]
+    return {"effects": [], "unexplained": gap["significant"], "shrink": 0.0, "remaining_gap": gap}
+
+
+def judge(label, source, truth, train, holdout, candidates, a, mode, derived_from=None):
+    rep = derived_from or diagnose([train], [holdout], effects=candidates, progress=False, scheduler=a.scheduler).report
+    v = withheld_verdict(rep, truth) if derived_from else rep["verdict"]
     named = [e["effect"] for e in v["effects"]]
     if mode == "all":
         correct = sorted(named) == sorted(truth) and (bool(truth) or not v["unexplained"])
@@ -84,11 +97,14 @@ def judge(label, source, truth, train, holdout, candidates, a, mode):
            "unexplained": v["unexplained"], "shrink": v["shrink"], "remaining_ratio": v["remaining_gap"]["ratio"],
            "baseline_cost": rep["baseline"]["holdout_cost"], "correct": bool(correct),
            "false_attributions": [n for n in named if n not in truth],
-           "where": [c["name"] for c in (v.get("where") or rep["where"])["channels"][:3]], "wall_s": rep["wall_s"]}
+           "where": [c["name"] for c in (v.get("where") or rep["where"])["channels"][:3]],
+           "wall_s": 0.0 if derived_from else rep["wall_s"], "derived": derived_from is not None}
+    row["report"] = rep
+    took = "derived from the full run" if derived_from else f"{row['wall_s']:.0f} s"
     print(f"[{mode}] {label} ({source}): truth {'+'.join(truth) or 'none'}, verdict {'+'.join(named) or 'none'}"
           f"{' unexplained' if v['unexplained'] else ''}, shrink {v['shrink']:.3f}, remaining "
           f"{row['remaining_ratio']:.3f} x floor, where {', '.join(row['where'])}: "
-          f"{'ok' if correct else 'WRONG'} ({rep['wall_s']:.0f} s)", file=sys.stderr, flush=True)
+          f"{'ok' if correct else 'WRONG'} ({took})", file=sys.stderr, flush=True)
     return row
 
 
@@ -121,7 +137,7 @@ def summarize(rows, a, wall_s, final):
         print("\n".join(summary))
     a.out.mkdir(parents=True, exist_ok=True)
     with atomic_outputs(a.out / "injected.json", a.out / "injected.md") as (js, md):
-        js.write_text(json.dumps({"rows": rows, "summary": summary, "wall_s": wall_s, "complete": final}, indent=1))
+        js.write_text(json.dumps({"rows": [{k: v for k, v in r.items() if k != "report"} for r in rows], "summary": summary, "wall_s": wall_s, "complete": final}, indent=1))
         md.write_text("\n\n".join(parts) + "\n\n" + "\n".join(f"- {s}" for s in summary) + "\n")
 
 
@@ -140,11 +156,13 @@ def main(argv=None):
     rows, t0 = [], time.perf_counter()
 
     def run(label, source, truth, train, holdout):
-        rows.append(judge(label, source, truth, train, holdout, None, a, "all"))
+        full = judge(label, source, truth, train, holdout, None, a, "all")
+        rows.append(full)
         summarize(rows, a, time.perf_counter() - t0, False)
         if a.withheld and truth:
             rest = [e for e in ALL_EFFECTS if e not in truth]
-            rows.append(judge(label, source, truth, train, holdout, rest, a, "withheld"))
+            derived = full["report"] if withheld_verdict(full["report"], truth) else None
+            rows.append(judge(label, source, truth, train, holdout, rest, a, "withheld", derived))
             summarize(rows, a, time.perf_counter() - t0, False)
 
     if a.dir:
