@@ -35,19 +35,21 @@ def _waterfall(report) -> str:
         labels.append(f"+ {s['effect']}" + (" (rejected)" if "rejected" in s else ""))
         costs.append(s["gap"]["cost"])
         colours.append("0.6" if "rejected" in s else "C2")
+    floor = report["verdict"]["remaining_gap"]["noise_floor"]
     fig, ax = plt.subplots(figsize=(8, 3.4))
     x = np.arange(len(costs))
+    low = 0.5 * min(costs + [floor])   # log axis: the baseline's bar starts below everything
     tops = [base] + costs[:-1]
-    ax.bar(x[1:], np.array(tops[1:]) - np.array(costs[1:]), bottom=costs[1:], color=colours[1:], width=0.6)
-    ax.bar(x[:1], costs[:1], color=colours[0], width=0.6)
+    ax.bar(x, np.array(tops) - np.array(costs), bottom=costs, color=colours, width=0.6)
+    ax.bar(x[:1], base - low, bottom=low, color=colours[0], width=0.6)
     for i, c in enumerate(costs):
-        ax.text(x[i], c, f"{c:.3g}", ha="center", va="bottom", fontsize=8)
-    floor = report["verdict"]["remaining_gap"]["noise_floor"]
+        ax.text(x[i], c, f"{c:.3g}", ha="center", va="top", fontsize=8)
     ax.axhline(floor, color="k", ls="--", lw=0.8, label=f"noise floor measured in the residuals ({floor:.3g})")
     ax.axhline(1.0, color="0.5", ls=":", lw=0.8, label="stated noise_std (1)")
     ax.set_xticks(x, labels, fontsize=8)
-    ax.set_ylabel("hold-out cost J")
-    ax.set_ylim(0, max(costs) * 1.15)
+    ax.set_yscale("log")
+    ax.set_ylim(low, max(costs) * 1.5)
+    ax.set_ylabel("hold-out cost J (log)")
     ax.legend(fontsize=7)
     fig.tight_layout()
     return _png(fig)
