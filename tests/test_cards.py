@@ -4,6 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+import re
 from alexcore.cards import CardError, LIMITS, card_from_dict, card_names, inputs_from_record, load_card
 from alexcore.records import Record, RecordError, read_record
 
@@ -33,7 +34,7 @@ def test_card_reproduces_dev_strokes(shared, card_name, record):
 def test_every_dev_record_of_a_kind_flies_its_card(shared, kind, card_name):
     card = load_card(card_name)
     files = sorted((shared / DEV).glob(f"dev_*_{kind}.csv"))
-    assert len(files) == 5
+    assert len(files) == len(re.findall(r"`dev_(\w+)_train`", (shared / DEV / "README.md").read_text())) >= 5
     for f in files:
         assert max(_record_rms(card, read_record(f))) < RMS_TOL_M, f.name
 

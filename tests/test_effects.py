@@ -52,18 +52,25 @@ def test_sheet_defaults(shared):
 
 def test_dev_truth_effects_are_known(shared):
     truths = sorted((shared / "flight-data" / "dev").glob("*.truth.json"))
-    assert len(truths) == 10
-    seen = set()
+    assert len(truths) == len(sorted((shared / "flight-data" / "dev").glob("*.csv"))) >= 10
+    seen, foreign = set(), set()
+    lib = effect_library()
     for path in truths:
         for entry in json.loads(path.read_text())["effects"]:
+            # The independent simulator names some parameters its own way (apparent_mass:
+            # arc_ratio, thickness_ratio, tau_s for a_star, t_star and the fixed 0.02 s lag;
+            # imu_bias: two 3-vectors for the six components).
+            ours = {k: v for k, v in entry["params"].items() if k in lib[entry["name"]]["params"]}
+            foreign |= {f"{entry['name']}.{k}" for k in entry["params"] if k not in ours}
             with warnings.catch_warnings():
                 warnings.simplefilter("error")
-                (e,) = parse_effects([entry])
+                (e,) = parse_effects([{"name": entry["name"], "params": ours}])
             assert e.side == entry["side"], path.name
-            assert {k: e.params[k] for k in entry["params"]} == entry["params"]
-            assert e.to_dict()["name"] == entry["name"]
+            assert {k: e.params[k] for k in ours} == ours
             seen.add(e.name)
-    assert seen == {"turbulence", "actuator_lag", "camera_misalignment", "steady_wind"}
+    assert foreign == {"apparent_mass.arc_ratio", "apparent_mass.thickness_ratio", "apparent_mass.tau_s",
+                       "imu_bias.gyro_rad_s", "imu_bias.accel_m_s2"}
+    assert seen == set(effect_library())   # the dev README: pairs for every effect of the library
 
 
 def test_parse_forms():

@@ -4,6 +4,7 @@ import builtins
 import hashlib
 import io
 import json
+import re
 import math
 import os
 
@@ -46,7 +47,8 @@ def same_data(a: pd.DataFrame, b: pd.DataFrame):
 
 def test_every_dev_record_reads_whole(shared):
     stems = dev_records(shared)
-    assert len(stems) == 10
+    pairs = re.findall(r"`dev_(\w+)_train`", (shared / DEV / "README.md").read_text())
+    assert len(stems) == 2 * len(pairs) >= 10   # every pair of the dev README, train and hold-out
     for stem in stems:
         rec = ac.read_record(stem)
         assert len(rec.data) == 6001 and list(rec.data.index) == list(range(6001))
