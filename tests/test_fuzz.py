@@ -16,6 +16,7 @@ import json
 import math
 import os
 import re
+import shutil
 import tempfile
 import tomllib
 import warnings
@@ -69,6 +70,7 @@ OUTCOMES: dict[str, collections.Counter] = collections.defaultdict(collections.C
 @pytest.fixture(scope="module", autouse=True)
 def report_outcomes(request):
     yield
+    shutil.rmtree(WORK, ignore_errors=True)
     with request.config.pluginmanager.get_plugin("capturemanager").global_and_fixture_disabled():
         for surface, counts in OUTCOMES.items():
             print(f"\nfuzz {surface}: {sum(counts.values())} inputs: "
