@@ -356,3 +356,19 @@ def test_track_outputs_all_or_nothing_with_ordinary_mode(small, tmp_path, monkey
     for name in ("t.csv", "t.png"):
         assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o644, name
     assert pd.read_csv(tmp_path / "t.csv")["xm"].tolist() == [0.0, 0.1]
+
+
+def test_reconstruction_outputs_all_or_nothing(shared, tmp_path, monkeypatch):
+    """A move failing after two of the four files were moved in leaves none of them."""
+    result = ac.reconstruct("dev_steady_wind_train", data_dir=shared / "flight-data/dev")
+    replace, calls = os.replace, []
+
+    def third_move_fails(src, dst):
+        calls.append(dst)
+        if len(calls) == 3:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        replace(src, dst)
+    monkeypatch.setattr(os, "replace", third_move_fails)
+    with pytest.raises(OSError):
+        ac.write_reconstruction(result, tmp_path / "out")
+    assert list((tmp_path / "out").iterdir()) == []   # no CSV or JSON without the report and plot, no temporaries

@@ -22,6 +22,7 @@ import pandas as pd
 
 from . import _core
 from ._core import ModelError
+from .atomic import atomic_outputs
 from .records import RecordError, read_record
 
 DEFAULTS_FILE = Path(__file__).with_name("data") / "reconstruction.toml"
@@ -318,9 +319,8 @@ def _plot(result: Reconstruction, measured: pd.DataFrame, path) -> None:
 def write_reconstruction(result: Reconstruction, out_dir) -> dict:
     """Write NAME_reconstructed.csv/.json (the record with its IMU, attitude and
     GPS channels replaced by the reconstruction, same FORMAT), the report
-    NAME_reconstruction.json and the plot NAME_reconstruction.png. All files
-    are written to temporaries first and then renamed, so they appear whole or
-    not at all. Returns the paths by kind."""
+    NAME_reconstruction.json and the plot NAME_reconstruction.png, as one
+    whole-or-nothing group (atomic_outputs). Returns the paths by kind."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     stem = result.name
@@ -341,16 +341,10 @@ def write_reconstruction(result: Reconstruction, out_dir) -> dict:
         "attitude and GPS channels smoothed"
     measured = _numeric(result.record, list(IMU + NAVIGATION), result.name)
 
-    tmp = {k: p.with_name(f".{p.name}.tmp{os.getpid()}") for k, p in paths.items()}
-    try:
+    with atomic_outputs(*paths.values()) as temps:   # the four files appear together or not at all
+        tmp = dict(zip(paths, temps))
         frame.to_csv(tmp["csv"], index=False, float_format="%.9g", na_rep="")
         tmp["json"].write_text(json.dumps(meta, indent=1) + "\n")
         tmp["report"].write_text(json.dumps(result.report(), indent=1) + "\n")
-        with open(tmp["plot"], "wb") as f:
-            _plot(result, measured.assign(t=result.channels["t"]), f)
-        for k in paths:
-            os.replace(tmp[k], paths[k])
-    finally:
-        for p in tmp.values():
-            p.unlink(missing_ok=True)
+        _plot(result, measured.assign(t=result.channels["t"]), tmp["plot"])
     return paths
