@@ -14,7 +14,6 @@ import copy
 import io
 import json
 import math
-import os
 import re
 import shutil
 import tempfile
@@ -28,7 +27,6 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import alexcore as ac
-from alexcore.cards import CardError
 from alexcore.effects import LIBRARY, EffectError, parse_effects
 from alexcore.model import DATA_DIR, ModelFileError
 from alexcore.records import CHANNELS, UNITS, RecordError, load_mapping, read_csv_mapped

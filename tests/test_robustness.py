@@ -372,3 +372,10 @@ def test_reconstruction_outputs_all_or_nothing(shared, tmp_path, monkeypatch):
     with pytest.raises(OSError):
         ac.write_reconstruction(result, tmp_path / "out")
     assert list((tmp_path / "out").iterdir()) == []   # no CSV or JSON without the report and plot, no temporaries
+
+
+def test_simulate_with_heading_runs(tmp_path):
+    import json
+    assert main(["simulate", "--card", "trim", "--duration", "1", "--heading", "90", "--out", str(tmp_path / "h")]) == 0
+    truth = json.loads((tmp_path / "h.truth.json").read_text())
+    assert truth["derived"]["heading0_rad"] == pytest.approx(np.pi / 2)

@@ -5,7 +5,6 @@ the hold-out flight, and write a report with its figures."""
 import json
 import sys
 import time
-from pathlib import Path
 
 from . import number
 

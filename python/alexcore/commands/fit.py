@@ -1,7 +1,6 @@
 """alexcore fit: maximum-likelihood fit of flight records (output error)."""
 import json
 import sys
-from pathlib import Path
 
 
 def add_parser(sub):

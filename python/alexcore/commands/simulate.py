@@ -1,6 +1,7 @@
 """alexcore simulate: a synthetic flight record (NAME.csv, NAME.json, NAME.truth.json) from a
 maneuver card, or from the strokes of an existing record."""
 import argparse
+import math
 
 from . import number
 
