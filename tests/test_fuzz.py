@@ -366,14 +366,16 @@ WORK_ENTRY_POINTS = ["alexcore.flight.Flight.build", "alexcore.reconstruction.re
 
 
 def commands():
-    """{command: (positionals, optionals)} from the parser itself, so new options are fuzzed too."""
+    """{command: (positionals, optionals, groups of which one is required)} from the parser itself,
+    so that new options are fuzzed too."""
     from alexcore.cli import build_parser
     sub = next(a for a in build_parser()._actions if a.__class__.__name__ == "_SubParsersAction")
     out = {}
     for name, parser in sub.choices.items():
         acts = [a for a in parser._actions if a.dest != "help"]
         out[name] = ([a for a in acts if not a.option_strings],
-                     [a for a in acts if a.option_strings and a.dest != "version"])
+                     [a for a in acts if a.option_strings and a.dest != "version"],
+                     [g._group_actions for g in parser._mutually_exclusive_groups if g.required])
     return out
 
 
@@ -387,12 +389,13 @@ VALUE = st.sampled_from(ARG_VALUES)
 @st.composite
 def argv(draw):
     name = draw(st.sampled_from(sorted(COMMANDS)))
-    positionals, optionals = COMMANDS[name]
+    positionals, optionals, groups = COMMANDS[name]
     args = [name]
     for a in positionals:
         args += draw(st.lists(st.sampled_from(a.choices) if a.choices else VALUE, min_size=1,
                               max_size=2 if a.nargs == "+" else 1))
-    required = [a for a in optionals if a.required]   # mostly present, so that most inputs pass argparse
+    # Required options and one of each required group mostly present, so that most inputs pass argparse.
+    required = [a for a in optionals if a.required] + [draw(st.sampled_from(g)) for g in groups]
     chosen = [a for a in required if draw(st.integers(0, 9))] + draw(
         st.lists(st.sampled_from(optionals), max_size=3, unique_by=lambda a: a.dest))
     for a in {a.dest: a for a in chosen}.values():
@@ -430,6 +433,7 @@ def cli_sandbox():
 @example(["convert", "{rec}", "--out", "a\x00b"])                 # a NUL in a path: was "embedded null byte"
 @example(["info", "--model", "a\x00b"])
 @example(["track", "v.mp4", "--record", "", "--out", "t.csv"])   # was ".: is a directory"
+@example(["simulate", "--inputs", "", "--out", "x"])   # '' was taken for no --inputs: load_card(None), a TypeError
 @example(["fit", "{rec}", "--holdout", "{rec}", "--out", "{dir}"])  # the same record twice
 @example(["plot", "{rec}", "--out", "{file}/x.png"])
 @example(["convert", "{rec}.truth.json", "--out", "x"])

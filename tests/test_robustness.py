@@ -322,6 +322,22 @@ def test_commands_check_outputs_before_the_work(small, tmp_path, capsys, monkeyp
     assert sorted(p.name for p in tmp_path.rglob("*")) == before
 
 
+@pytest.mark.parametrize("argv, message", [
+    (["convert", "{csv}", "--mapping", "", "--out", "{dir}/o"], "mapping file '': empty name"),
+    (["convert", "{rec}", "--meta", "", "--out", "{dir}/o"], "JSON file '': empty name"),
+    (["convert", "{csv}", "--column", "t=t", "--delimiter", "", "--out", "{dir}/o"], "the delimiter must be one character"),
+    (["simulate", "--inputs", "", "--out", "{dir}/o"], "record '': empty name"),
+    (["modes", "--json", ""], "output '': empty name"),
+    (["info", "--model", ""], "model file '': empty name"),
+    (["track", "v.mp4", "--record", "{rec}.json", "--out", "{dir}/t.csv", "--plot", ""], "output '': empty name"),
+])
+def test_an_empty_name_is_refused_not_read_as_absent(small, tmp_path, capsys, argv, message):
+    """'' used to be taken for a missing option (the built-in model, no mapping, no plot)."""
+    names = dict(rec=small, csv=small.with_suffix(".csv"), dir=tmp_path)
+    assert main([a.format(**names) for a in argv]) == 2
+    assert message in capsys.readouterr().err
+
+
 def test_commands_create_missing_output_directories(small, tmp_path):
     assert main(["convert", str(small), "--out", str(tmp_path / "new" / "deeper" / "r")]) == 0
     assert (tmp_path / "new" / "deeper" / "r.csv").is_file()

@@ -8,6 +8,8 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
+from .keys import check_name
+
 
 class OutputError(ValueError):
     """An output destination that cannot be written; the message names it."""
@@ -21,11 +23,7 @@ def prepare_output(dest, directory: bool = False) -> Path:
     (dest, or the file's) are created. OutputError names dest when it is empty, names a file where
     a directory is wanted or a directory where a file is, or lies in a directory that cannot be
     written."""
-    text = os.fspath(dest)
-    if not text.strip():
-        raise OutputError(f"output {text!r}: empty name")
-    if "\0" in text:
-        raise OutputError(f"output {text!r}: a NUL character cannot be in a file name")
+    text = check_name(dest, "output", OutputError)
     path = Path(text)
     if not directory and (text.endswith(os.sep) or path.name in ("", ".", "..")):
         raise OutputError(f"output '{text}': names a directory, but a file name is wanted")

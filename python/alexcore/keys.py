@@ -41,11 +41,21 @@ def check_table(value, where: str, error: type[Exception] = ValueError) -> dict:
     return value
 
 
+def check_name(path, what: str, error: type[Exception] = ValueError) -> str:
+    """The text of a file name users give (``what``: "output", "model file" ...); ``error`` when it
+    is empty (Path('') would be '.', the working directory) or holds a NUL."""
+    text = os.fspath(path)
+    if not text.strip():
+        raise error(f"{what} {text!r}: empty name")
+    if "\0" in text:
+        raise error(f"{what} {text!r}: a NUL character cannot be in a file name")
+    return text
+
+
 def read_toml(path, error: type[Exception], what: str) -> dict:
     """A TOML file users write, as a dict; ``error`` names the file when it is missing, not UTF-8
     or not valid TOML."""
-    if not os.fspath(path).strip():
-        raise error(f"{what} {os.fspath(path)!r}: empty name")
+    check_name(path, what, error)
     try:
         return tomllib.loads(Path(path).read_text(encoding="utf-8"))
     except FileNotFoundError:
@@ -56,5 +66,3 @@ def read_toml(path, error: type[Exception], what: str) -> dict:
         raise error(f"{path}: not a UTF-8 text file (byte {e.start}: {e.reason})") from None
     except tomllib.TOMLDecodeError as e:
         raise error(f"{path}: not valid TOML: {e}") from None
-    except ValueError as e:   # a NUL in the name
-        raise error(f"{path!r}: cannot be opened: {e}") from None

@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from .atomic import atomic_outputs
-from .keys import check_keys, closest, read_toml
+from .keys import check_keys, check_name, closest, read_toml
 
 DATA_DIR = Path(__file__).parent / "data"
 CONFIG = tomllib.loads((DATA_DIR / "records.toml").read_text())
@@ -436,8 +436,6 @@ def _open_text(path: Path, what: str):
         raise RecordError(f"{path}: no such {what}") from None
     except IsADirectoryError:
         raise RecordError(f"{path}: is a directory, not a {what}") from None
-    except ValueError as e:   # a NUL in the name
-        raise RecordError(f"{path!r}: cannot be opened: {e}") from None
 
 
 def _read_text(path: Path, what: str) -> str:
@@ -459,9 +457,7 @@ def _reject_constant(name):
 
 def read_json(path) -> dict:
     """A JSON file users give (a record's metadata), strict (no NaN constants); RecordError names the file."""
-    if not os.fspath(path).strip():
-        raise RecordError(f"JSON file {os.fspath(path)!r}: empty name")
-    path = Path(path)
+    path = Path(check_name(path, "JSON file", RecordError))
     text = _read_text(path, "file")
     try:
         return json.loads(text, parse_constant=_reject_constant)
@@ -525,12 +521,10 @@ def _parse_table(path: Path, f, delimiter: str):
 def record_files(stem_or_path) -> list[Path]:
     """The files of the record at this name: ``[NAME.parquet]``, or ``[NAME.csv, NAME.json]`` for a
     stem, NAME.csv or NAME.json (a stem keeps any dots in its name: ``F07.v2`` -> ``F07.v2.csv``)."""
-    text = os.fspath(stem_or_path)
+    text = check_name(stem_or_path, "record", RecordError)
     p = Path(text)
-    if not text.strip() or text.endswith(os.sep) or p.name in ("", ".", ".."):
+    if text.endswith(os.sep) or p.name in ("", ".", ".."):
         raise RecordError(f"record {text!r}: no file name (give a stem dir/NAME, NAME.csv, NAME.json or NAME.parquet)")
-    if "\0" in text:
-        raise RecordError(f"record {text!r}: a NUL character cannot be in a file name")
     if p.name.endswith(".truth.json"):
         raise RecordError(f"{p}: is a synthetic record's truth, which readers never read; give the record "
                           f"{p.name[:-len('.truth.json')]} instead")
@@ -657,7 +651,7 @@ def parse_mapping(mapping: dict, label: str = "<mapping>") -> dict[str, tuple[st
 def load_mapping(path) -> dict:
     """A mapping file (TOML, or JSON by its suffix): ``[columns]`` (see parse_mapping), optional
     ``rate_hz``, ``delimiter``, ``keep_unmapped`` and ``[meta]``. Returns the parsed table."""
-    path = Path(path)
+    path = Path(check_name(path, "mapping file", RecordError))
     if path.suffix == ".json":
         try:
             spec = json.loads(_read_text(path, "mapping file"), parse_constant=_reject_constant)
@@ -695,7 +689,7 @@ def read_csv_mapped(path, mapping: dict, rate_hz: float | None = None, meta: dic
     ``rate_hz``: the row rate; by default inferred from the median time step. ``meta``: merged
     into the record's metadata (e.g. channel_rate_hz, noise_std, maneuvers in record time).
     Unmapped columns are kept under their own names unless ``keep_unmapped`` is false."""
-    path = Path(path)
+    path = Path(check_name(path, "CSV file", RecordError))
     cols = parse_mapping(mapping, "<mapping>")
     _check_delimiter(delimiter, "delimiter")
     header, columns, lines = _read_table(path, delimiter)

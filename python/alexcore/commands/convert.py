@@ -1,5 +1,4 @@
 """alexcore convert: between record formats (CSV+JSON pair, Parquet), and from plain CSV files."""
-import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -41,13 +40,10 @@ def _column_arg(text):
 
 
 def _meta_arg(path):
-    from ..records import RecordError
-    if not path:
+    from ..records import RecordError, read_json
+    if path is None:
         return {}
-    try:
-        meta = json.loads(Path(path).read_text())
-    except (OSError, ValueError) as e:
-        raise RecordError(f"{path}: cannot read the metadata: {e}") from None
+    meta = read_json(path)
     if not isinstance(meta, dict):
         raise RecordError(f"{path}: the metadata must be a JSON object")
     return meta
@@ -55,12 +51,12 @@ def _meta_arg(path):
 
 def _mapped(args):
     from ..records import load_mapping, read_csv_mapped
-    spec = load_mapping(args.mapping) if args.mapping else {"columns": {}}
+    spec = load_mapping(args.mapping) if args.mapping is not None else {"columns": {}}
     columns = dict(spec["columns"])
     columns.update(_column_arg(c) for c in args.column)
     meta = {**spec.get("meta", {}), **_meta_arg(args.meta)}
     return read_csv_mapped(args.src, columns, rate_hz=args.rate or spec.get("rate_hz"), meta=meta,
-                           delimiter=args.delimiter or spec.get("delimiter", ","),
+                           delimiter=spec.get("delimiter", ",") if args.delimiter is None else args.delimiter,
                            keep_unmapped=spec.get("keep_unmapped", True))
 
 
@@ -69,13 +65,13 @@ def run(args):
     from ..records import Record, RecordError, read_record, record_files, write_record
     for path in record_files(args.out):
         prepare_output(path)
-    if args.mapping or args.column:
+    if args.mapping is not None or args.column:
         rec = _mapped(args)
-    elif args.rate or args.delimiter:
+    elif args.rate is not None or args.delimiter is not None:
         raise RecordError("convert: --rate and --delimiter are for a plain CSV (with --mapping or --column)")
     else:
         rec = read_record(args.src)
-        if args.meta:
+        if args.meta is not None:
             where = replace(rec.where, meta_file=f"{rec.where.meta_file} with {args.meta}")
             rec = Record(rec.data, {**rec.meta, **_meta_arg(args.meta)}, rec.source, where)
     inputs = {p.resolve() for p in (record_files(rec.source) if rec.source else [Path(args.src)])}

@@ -22,7 +22,7 @@ def run(args):
     from ..plots_fit import plot_fit
     out = prepare_output(args.out, directory=True)
     params = [s for s in args.params.split(",") if s]
-    channels = [s for s in args.channels.split(",")] if args.channels else None
+    channels = args.channels.split(",") if args.channels is not None else None
     fit = fit_records(args.records, params=params, channels=channels, effects=args.effects, holdout=args.holdout)
     print(fit.result)
     if fit.holdout:

@@ -17,7 +17,7 @@ def run(args):
     from ..flight import Flight
     from ..modes import modes, suspended_equilibrium, trim_modes
     from ..system import load_system
-    if args.json:
+    if args.json is not None:
         prepare_output(args.json)
     if args.condition == "trim":
         result = trim_modes(Flight.build(model_file=args.model))
@@ -31,7 +31,7 @@ def run(args):
     print(f"{'f [Hz]':>8} {'damping':>8}  label   ({title})")
     for mo in result:
         print(f"{mo['freq_hz']:8.3f} {mo['damping']:8.3f}  {mo['label']}")
-    if args.json:
+    if args.json is not None:
         with atomic_outputs(args.json) as (path,):
             path.write_text(json.dumps(result, indent=1))
         print(f"wrote {args.json}", file=sys.stderr)

@@ -47,7 +47,7 @@ def run(args):
     from ..records import read_record
     for path in simulation_files(args.out):
         prepare_output(path)
-    source = read_record(args.inputs) if args.inputs else args.card
+    source = read_record(args.inputs) if args.inputs is not None else args.card
     heading = None if args.heading is None else math.radians(args.heading)
     out = Path(args.out)
     name = out.stem if out.suffix in (".csv", ".json") else out.name

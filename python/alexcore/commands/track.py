@@ -15,7 +15,7 @@ def run(args):
     from alexcore.atomic import atomic_outputs, prepare_output
     from alexcore.records import read_json
     from alexcore.video import COASTED, LOST, TRACKED, track
-    outputs = [prepare_output(args.out)] + ([prepare_output(args.plot)] if args.plot else [])
+    outputs = [prepare_output(args.out)] + ([prepare_output(args.plot)] if args.plot is not None else [])
     if len({p.resolve() for p in outputs}) < len(outputs):
         raise ValueError(f"track: --out and --plot name the same file {args.out}")
     meta = read_json(args.record)
@@ -26,14 +26,14 @@ def run(args):
     df = track(args.video, meta, progress=progress)
     with atomic_outputs(*outputs) as temps:   # the CSV and the plot appear together or not at all
         df.to_csv(temps[0], index=False, float_format="%.7g")
-        if args.plot:
+        if args.plot is not None:
             plot(df, temps[1])
     q = df["quality"].value_counts()
     good = df["quality"] == TRACKED
     print(f"{args.out}: {len(df)} frames, {q.get(TRACKED, 0)} tracked, {q.get(COASTED, 0)} coasted, "
           f"{q.get(LOST, 0)} lost; PnP residual {df.loc[good, 'reprojection_px'].median():.3f} px (median), "
           f"pair yaw disagreement {df.loc[good, 'pair_dpsi'].abs().max():.4f} rad (max)")
-    if args.plot:
+    if args.plot is not None:
         print(f"{args.plot}: plot written")
 
 
