@@ -1,6 +1,7 @@
-"""One check of the tables users write (model files, maneuver cards, mapping files, record JSON):
-a key the reader does not know is named, with its file and table and the closest known key, so a
-typo is never read as a different input."""
+"""The checks of what users write: the keys of their tables (model files, maneuver cards, mapping
+files, record JSON) and their file names. A key the reader does not know is named, with its file
+and table and the closest known key, so a typo is never read as a different input; an empty file
+name is refused rather than read as the working directory or as an absent option."""
 from __future__ import annotations
 
 import difflib
