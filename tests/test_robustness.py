@@ -329,6 +329,8 @@ def test_commands_check_outputs_before_the_work(small, tmp_path, capsys, monkeyp
     (["simulate", "--inputs", "", "--out", "{dir}/o"], "record '': empty name"),
     (["modes", "--json", ""], "output '': empty name"),
     (["info", "--model", ""], "model file '': empty name"),
+    (["reconstruct", ""], "record '': empty name"),
+    (["reconstruct", "x", "--data", ""], "--data '': empty name"),
     (["track", "v.mp4", "--record", "{rec}.json", "--out", "{dir}/t.csv", "--plot", ""], "output '': empty name"),
 ])
 def test_an_empty_name_is_refused_not_read_as_absent(small, tmp_path, capsys, argv, message):

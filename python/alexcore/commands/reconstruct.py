@@ -14,7 +14,12 @@ def run(args):
     import sys
 
     from alexcore.atomic import prepare_output
+    from alexcore.keys import check_name
     from alexcore.reconstruction import reconstruct, write_reconstruction
+    from alexcore.records import RecordError
+    check_name(args.name, "record", RecordError)
+    if args.data is not None:
+        check_name(args.data, "--data", RecordError)
     prepare_output(args.out, directory=True)
     options = {"estimate_scale_factors": True} if args.scale_factors else None
     r = reconstruct(args.name, options, data_dir=args.data)
