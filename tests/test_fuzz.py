@@ -4,10 +4,10 @@ effect-spec parser and the command-line arguments of every command.
 
 The property: an input either loads, or raises the surface's ValueError subclass (RecordError,
 ModelFileError, EffectError, CardError, OutputError) with a message naming the file, field or
-option. Never another exception, and nothing non-finite passed on silently. A command is never
-run to its long computation: the entry points of the work raise WorkStarted instead. The inputs
-the campaign found are kept below as @example regression cases; docs/robustness.md has the counts
-(pytest tests/test_fuzz.py --hypothesis-show-statistics)."""
+option. Never another exception, no input taking more than LIMIT_S, and nothing non-finite passed
+on silently. A command is never run to its long computation: the entry points of the work raise
+WorkStarted instead. The inputs the campaign found are kept below as @example regression cases;
+docs/robustness.md has the counts (pytest tests/test_fuzz.py --hypothesis-show-statistics)."""
 import collections
 import contextlib
 import copy
@@ -16,6 +16,7 @@ import json
 import math
 import re
 import shutil
+import signal
 import tempfile
 import tomllib
 import warnings
@@ -75,10 +76,32 @@ def report_outcomes(request):
                   + ", ".join(f"{n} {what}" for what, n in counts.most_common()), end="")
 
 
+class Hang(BaseException):
+    """An input took longer than LIMIT_S (not caught by the code under test, nor by main)."""
+
+
+LIMIT_S = 10.0
+
+
+@contextlib.contextmanager
+def within_limit():
+    """Fail an input that takes longer than LIMIT_S, rather than wait for it (Python code only:
+    a call into the C++ core is interrupted when it returns)."""
+    def hang(signum, frame):
+        raise Hang(f"an input took more than {LIMIT_S:g} s")
+    previous = signal.signal(signal.SIGALRM, hang)
+    signal.setitimer(signal.ITIMER_REAL, LIMIT_S)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
 def loads_or_names(surface, load, error, *names):
     """load(), or ``error`` whose message holds one of ``names`` (the file, field or option)."""
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), within_limit():
             warnings.simplefilter("ignore")
             result = load()
     except error as e:
@@ -443,7 +466,7 @@ def test_fuzz_command_line(cli_sandbox, args):
     args = [a.format(**cli_sandbox) for a in args]
     err = io.StringIO()
     try:
-        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()), within_limit():
             rc = main(args)
     except WorkStarted:
         OUTCOMES["command line"]["reached the work"] += 1
