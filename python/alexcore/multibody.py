@@ -4,7 +4,7 @@ nanobind refuses an argument it cannot convert (a matrix where a vector is wante
 wrong-sized point) with a generic TypeError listing the signature, and a malformed ``fext`` with
 ``std::bad_cast``. Each function here calls the core directly and only on such a failure looks at
 its arguments, to raise ModelError naming the argument and the shape it needs; a good call costs
-nothing extra."""
+one Python call more (docs/multibody.md)."""
 from __future__ import annotations
 
 import functools
