@@ -43,6 +43,7 @@ WORK = Path(tempfile.mkdtemp(prefix="alexcore-fuzz-"))
 
 def base_record():
     """A valid 1 s record (50 rows, every channel) as (CSV lines split in fields, meta)."""
+    assert SHARED.is_dir(), f"shared data not found at {SHARED} (set ALEXCORE_SHARED)"
     rec = ac.read_record(SHARED / "flight-data/dev/dev_nominal_train")
     meta = dict(rec.meta, maneuvers=[{"name": "trim", "t_start": 0.0, "t_end": 0.5}])
     ac.write_record(ac.Record(rec.data.iloc[:50], meta), WORK / "base")
