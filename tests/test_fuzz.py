@@ -34,8 +34,8 @@ from alexcore.records import CHANNELS, UNITS, RecordError, load_mapping, read_cs
 
 from conftest import SHARED
 
-# Deterministic (derandomize: the same inputs on every run) and bounded: the whole file runs in
-# well under a minute on the 2-core development machine.
+# Deterministic (derandomize, no database: the same inputs on every run of this file) and bounded:
+# the whole file runs in under a minute on the 2-core development machine.
 FUZZ = settings(derandomize=True, database=None, deadline=None, max_examples=200,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 WORK = Path(tempfile.mkdtemp(prefix="alexcore-fuzz-"))
