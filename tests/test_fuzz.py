@@ -4,18 +4,19 @@ effect-spec parser and the command-line arguments of every command.
 
 The property: an input either loads, or raises the surface's ValueError subclass (RecordError,
 ModelFileError, EffectError, CardError, OutputError) with a message naming the file, field or
-option. Never another exception, and nothing non-finite passed on silently. A command is never
-run to its long computation: the entry points of the work raise WorkStarted instead. The inputs
-the campaign found are kept below as @example regression cases; docs/robustness.md has the counts
-(pytest tests/test_fuzz.py --hypothesis-show-statistics)."""
+option. Never another exception, no input taking more than LIMIT_S, and nothing non-finite passed
+on silently. A command is never run to its long computation: the entry points of the work raise
+WorkStarted instead. The inputs the campaign found are kept below as @example regression cases;
+docs/robustness.md has the counts (pytest tests/test_fuzz.py --hypothesis-show-statistics)."""
 import collections
 import contextlib
 import copy
 import io
 import json
 import math
-import os
 import re
+import shutil
+import signal
 import tempfile
 import tomllib
 import warnings
@@ -27,15 +28,14 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import alexcore as ac
-from alexcore.cards import CardError
 from alexcore.effects import LIBRARY, EffectError, parse_effects
 from alexcore.model import DATA_DIR, ModelFileError
 from alexcore.records import CHANNELS, UNITS, RecordError, load_mapping, read_csv_mapped
 
 from conftest import SHARED
 
-# Deterministic (derandomize: the same inputs on every run) and bounded: the whole file runs in
-# well under a minute on the 2-core development machine.
+# Deterministic (derandomize, no database: the same inputs on every run of this file) and bounded:
+# the whole file runs in under a minute on the 2-core development machine.
 FUZZ = settings(derandomize=True, database=None, deadline=None, max_examples=200,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 WORK = Path(tempfile.mkdtemp(prefix="alexcore-fuzz-"))
@@ -43,6 +43,7 @@ WORK = Path(tempfile.mkdtemp(prefix="alexcore-fuzz-"))
 
 def base_record():
     """A valid 1 s record (50 rows, every channel) as (CSV lines split in fields, meta)."""
+    assert SHARED.is_dir(), f"shared data not found at {SHARED} (set ALEXCORE_SHARED)"
     rec = ac.read_record(SHARED / "flight-data/dev/dev_nominal_train")
     meta = dict(rec.meta, maneuvers=[{"name": "trim", "t_start": 0.0, "t_end": 0.5}])
     ac.write_record(ac.Record(rec.data.iloc[:50], meta), WORK / "base")
@@ -69,16 +70,39 @@ OUTCOMES: dict[str, collections.Counter] = collections.defaultdict(collections.C
 @pytest.fixture(scope="module", autouse=True)
 def report_outcomes(request):
     yield
+    shutil.rmtree(WORK, ignore_errors=True)
     with request.config.pluginmanager.get_plugin("capturemanager").global_and_fixture_disabled():
         for surface, counts in OUTCOMES.items():
             print(f"\nfuzz {surface}: {sum(counts.values())} inputs: "
                   + ", ".join(f"{n} {what}" for what, n in counts.most_common()), end="")
 
 
+class Hang(BaseException):
+    """An input took longer than LIMIT_S (not caught by the code under test, nor by main)."""
+
+
+LIMIT_S = 10.0
+
+
+@contextlib.contextmanager
+def within_limit():
+    """Fail an input that takes longer than LIMIT_S, rather than wait for it (Python code only:
+    a call into the C++ core is interrupted when it returns)."""
+    def hang(signum, frame):
+        raise Hang(f"an input took more than {LIMIT_S:g} s")
+    previous = signal.signal(signal.SIGALRM, hang)
+    signal.setitimer(signal.ITIMER_REAL, LIMIT_S)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
 def loads_or_names(surface, load, error, *names):
     """load(), or ``error`` whose message holds one of ``names`` (the file, field or option)."""
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), within_limit():
             warnings.simplefilter("ignore")
             result = load()
     except error as e:
@@ -366,14 +390,16 @@ WORK_ENTRY_POINTS = ["alexcore.flight.Flight.build", "alexcore.reconstruction.re
 
 
 def commands():
-    """{command: (positionals, optionals)} from the parser itself, so new options are fuzzed too."""
+    """{command: (positionals, optionals, groups of which one is required)} from the parser itself,
+    so that new options are fuzzed too."""
     from alexcore.cli import build_parser
     sub = next(a for a in build_parser()._actions if a.__class__.__name__ == "_SubParsersAction")
     out = {}
     for name, parser in sub.choices.items():
         acts = [a for a in parser._actions if a.dest != "help"]
         out[name] = ([a for a in acts if not a.option_strings],
-                     [a for a in acts if a.option_strings and a.dest != "version"])
+                     [a for a in acts if a.option_strings and a.dest != "version"],
+                     [g._group_actions for g in parser._mutually_exclusive_groups if g.required])
     return out
 
 
@@ -387,12 +413,13 @@ VALUE = st.sampled_from(ARG_VALUES)
 @st.composite
 def argv(draw):
     name = draw(st.sampled_from(sorted(COMMANDS)))
-    positionals, optionals = COMMANDS[name]
+    positionals, optionals, groups = COMMANDS[name]
     args = [name]
     for a in positionals:
         args += draw(st.lists(st.sampled_from(a.choices) if a.choices else VALUE, min_size=1,
                               max_size=2 if a.nargs == "+" else 1))
-    required = [a for a in optionals if a.required]   # mostly present, so that most inputs pass argparse
+    # Required options and one of each required group mostly present, so that most inputs pass argparse.
+    required = [a for a in optionals if a.required] + [draw(st.sampled_from(g)) for g in groups]
     chosen = [a for a in required if draw(st.integers(0, 9))] + draw(
         st.lists(st.sampled_from(optionals), max_size=3, unique_by=lambda a: a.dest))
     for a in {a.dest: a for a in chosen}.values():
@@ -430,6 +457,7 @@ def cli_sandbox():
 @example(["convert", "{rec}", "--out", "a\x00b"])                 # a NUL in a path: was "embedded null byte"
 @example(["info", "--model", "a\x00b"])
 @example(["track", "v.mp4", "--record", "", "--out", "t.csv"])   # was ".: is a directory"
+@example(["simulate", "--inputs", "", "--out", "x"])   # '' was taken for no --inputs: load_card(None), a TypeError
 @example(["fit", "{rec}", "--holdout", "{rec}", "--out", "{dir}"])  # the same record twice
 @example(["plot", "{rec}", "--out", "{file}/x.png"])
 @example(["convert", "{rec}.truth.json", "--out", "x"])
@@ -439,7 +467,7 @@ def test_fuzz_command_line(cli_sandbox, args):
     args = [a.format(**cli_sandbox) for a in args]
     err = io.StringIO()
     try:
-        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()), within_limit():
             rc = main(args)
     except WorkStarted:
         OUTCOMES["command line"]["reached the work"] += 1

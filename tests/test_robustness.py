@@ -322,6 +322,24 @@ def test_commands_check_outputs_before_the_work(small, tmp_path, capsys, monkeyp
     assert sorted(p.name for p in tmp_path.rglob("*")) == before
 
 
+@pytest.mark.parametrize("argv, message", [
+    (["convert", "{csv}", "--mapping", "", "--out", "{dir}/o"], "mapping file '': empty name"),
+    (["convert", "{rec}", "--meta", "", "--out", "{dir}/o"], "JSON file '': empty name"),
+    (["convert", "{csv}", "--column", "t=t", "--delimiter", "", "--out", "{dir}/o"], "the delimiter must be one character"),
+    (["simulate", "--inputs", "", "--out", "{dir}/o"], "record '': empty name"),
+    (["modes", "--json", ""], "output '': empty name"),
+    (["info", "--model", ""], "model file '': empty name"),
+    (["reconstruct", ""], "record '': empty name"),
+    (["reconstruct", "x", "--data", ""], "--data '': empty name"),
+    (["track", "v.mp4", "--record", "{rec}.json", "--out", "{dir}/t.csv", "--plot", ""], "output '': empty name"),
+])
+def test_an_empty_name_is_refused_not_read_as_absent(small, tmp_path, capsys, argv, message):
+    """'' used to be taken for a missing option (the built-in model, no mapping, no plot)."""
+    names = dict(rec=small, csv=small.with_suffix(".csv"), dir=tmp_path)
+    assert main([a.format(**names) for a in argv]) == 2
+    assert message in capsys.readouterr().err
+
+
 def test_commands_create_missing_output_directories(small, tmp_path):
     assert main(["convert", str(small), "--out", str(tmp_path / "new" / "deeper" / "r")]) == 0
     assert (tmp_path / "new" / "deeper" / "r.csv").is_file()
@@ -356,3 +374,26 @@ def test_track_outputs_all_or_nothing_with_ordinary_mode(small, tmp_path, monkey
     for name in ("t.csv", "t.png"):
         assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o644, name
     assert pd.read_csv(tmp_path / "t.csv")["xm"].tolist() == [0.0, 0.1]
+
+
+def test_reconstruction_outputs_all_or_nothing(shared, tmp_path, monkeypatch):
+    """A move failing after two of the four files were moved in leaves none of them."""
+    result = ac.reconstruct("dev_steady_wind_train", data_dir=shared / "flight-data/dev")
+    replace, calls = os.replace, []
+
+    def third_move_fails(src, dst):
+        calls.append(dst)
+        if len(calls) == 3:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        replace(src, dst)
+    monkeypatch.setattr(os, "replace", third_move_fails)
+    with pytest.raises(OSError):
+        ac.write_reconstruction(result, tmp_path / "out")
+    assert list((tmp_path / "out").iterdir()) == []   # no CSV or JSON without the report and plot, no temporaries
+
+
+def test_simulate_with_heading_runs(tmp_path):
+    import json
+    assert main(["simulate", "--card", "trim", "--duration", "1", "--heading", "90", "--out", str(tmp_path / "h")]) == 0
+    truth = json.loads((tmp_path / "h.truth.json").read_text())
+    assert truth["derived"]["heading0_rad"] == pytest.approx(np.pi / 2)
