@@ -190,13 +190,15 @@ def _input_regressors(rec, lags: np.ndarray) -> np.ndarray:
 
 
 def input_driven_share(train_runs, holdout_runs, channels) -> dict:
-    """How much of the hold-out residual a linear response to the inputs (plus an offset), fitted on
-    the training residuals, predicts: 1 - sum (e - e_hat)^2 / sum e^2 over noise-normalised residuals,
-    per channel and over all. About 0 for process noise and for noise; large for a deterministic
-    misfit in the dynamics that repeats from the training to the hold-out flight."""
+    """How much of the hold-out residual's excess over its noise floor a linear response to the
+    inputs (plus an offset), fitted on the training residuals, predicts: (sum e^2 - sum (e - e_hat)^2)
+    / (sum e^2 - sum floor) over noise-normalised residuals, per channel and over all. About 0 (or
+    below: the fit of noise does not carry over) for process noise and for noise; large for a
+    deterministic misfit in the dynamics that repeats from the training to the hold-out flight."""
     cfg = CONFIG["residual_character"]
     rate = float(holdout_runs[0][0].rate_hz)
     lags = np.arange(0, int(cfg["max_lag_s"] * rate) + 1, max(1, int(cfg["lag_step_s"] * rate)))
+    floors = noise_floor(holdout_runs, channels)
     per, num, den = {}, 0.0, 0.0
     for j, c in enumerate(channels):
         X, y = [], []
@@ -208,16 +210,16 @@ def input_driven_share(train_runs, holdout_runs, channels) -> dict:
         X, y = np.vstack(X), np.concatenate(y)
         ridge = cfg["ridge"] * np.trace(X.T @ X) / X.shape[1]
         beta = np.linalg.solve(X.T @ X + ridge * np.eye(X.shape[1]), X.T @ y)
-        r_num = r_den = 0.0
-        for rec, M, Y in holdout_runs:
+        gain = excess = 0.0
+        for (rec, M, Y), f in zip(holdout_runs, floors):
             e = (M[:, j] - Y[:, j]) / rec.noise_std[c]
             ok = np.isfinite(e)
             r = e[ok] - _input_regressors(rec, lags)[ok] @ beta
-            r_num += float(r @ r)
-            r_den += float(e[ok] @ e[ok])
-        per[c] = 1.0 - r_num / max(r_den, 1e-300)
-        num, den = num + r_num, den + r_den
-    return {"share": 1.0 - num / max(den, 1e-300), "channels": per}
+            gain += float(e[ok] @ e[ok] - r @ r)
+            excess += float(e[ok] @ e[ok]) - ok.sum() * f[j]
+        per[c] = gain / excess if excess > 0 else 0.0
+        num, den = num + gain, den + max(excess, 0.0)
+    return {"share": num / den if den > 0 else 0.0, "channels": per}
 
 
 def residual_character(runs, channels) -> dict:
