@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .settings import CONFIG
+from .turbulence import heading_turn
 
 
 @dataclass(frozen=True)
@@ -177,27 +178,32 @@ def where(runs, z, blks, channels) -> dict:
 
 
 def _input_regressors(rec, lags: np.ndarray) -> np.ndarray:
-    """[1, lagged asymmetric and symmetric strokes]: what a deterministic response to the inputs
-    (a model-structure error in the dynamics) or an offset that repeats from record to record is
-    made of."""
+    """[1, lagged asymmetric, rectified asymmetric and symmetric strokes]: what a deterministic
+    response to the inputs (a model-structure error in the dynamics) or an offset that repeats
+    from record to record is made of. The rectified stroke carries what a turn either way does
+    alike (extra drag and sink grow with the twist squared)."""
     dl, dr = rec.channel("delta_l"), rec.channel("delta_r")
-    u = np.column_stack([dr - dl, 0.5 * (dl + dr)])
+    u = np.column_stack([dr - dl, np.abs(dr - dl), 0.5 * (dl + dr)])
     u = u - u[0]
     cols = [np.ones(len(u))]
     for k in lags:
-        cols += [np.concatenate([np.zeros(min(k, len(u))), u[:len(u) - k, i]]) for i in range(2)]
+        cols += [np.concatenate([np.zeros(min(k, len(u))), u[:len(u) - k, i]]) for i in range(u.shape[1])]
     return np.column_stack(cols)
 
 
 def input_driven_share(train_runs, holdout_runs, channels) -> dict:
     """How much of the hold-out residual's excess over its noise floor a linear response to the
     inputs (plus an offset), fitted on the training residuals, predicts: (sum e^2 - sum (e - e_hat)^2)
-    / (sum e^2 - sum floor) over noise-normalised residuals, per channel and over all. About 0 (or
-    below: the fit of noise does not carry over) for process noise and for noise; large for a
+    / (sum e^2 - sum floor) over noise-normalised residuals, per channel (below 0: the fit does not
+    carry over) and over all (channels below 0 count as 0). About 0 for process noise and for
+    noise; large for a
     deterministic misfit in the dynamics that repeats from the training to the hold-out flight."""
     cfg = CONFIG["residual_character"]
     rate = float(holdout_runs[0][0].rate_hz)
     lags = np.arange(0, int(cfg["max_lag_s"] * rate) + 1, max(1, int(cfg["lag_step_s"] * rate)))
+    # vn, ve in heading axes (forward, right), where a response to the inputs does not turn with the heading
+    train_runs, holdout_runs = ([(rec, heading_turn(rec.channel("psi"), channels, M), heading_turn(rec.channel("psi"), channels, Y))
+                                 for rec, M, Y in runs] for runs in (train_runs, holdout_runs))
     floors = noise_floor(holdout_runs, channels)
     per, num, den = {}, 0.0, 0.0
     for j, c in enumerate(channels):
@@ -218,7 +224,9 @@ def input_driven_share(train_runs, holdout_runs, channels) -> dict:
             gain += float(e[ok] @ e[ok] - r @ r)
             excess += float(e[ok] @ e[ok]) - ok.sum() * f[j]
         per[c] = gain / excess if excess > 0 else 0.0
-        num, den = num + gain, den + max(excess, 0.0)
+        # A channel the fit predicts worse than nothing has no input-driven part (its coloured
+        # residual does not repeat): it adds its excess, not a negative gain.
+        num, den = num + max(gain, 0.0), den + max(excess, 0.0)
     return {"share": num / den if den > 0 else 0.0, "channels": per}
 
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..fitting import _records, fit_records, simulate_records
-from ..flight import Flight
+from ..flight import MEASUREMENT_EFFECTS, Flight
 from ..parallel import require_dask, worker_processes
 from ..records import check_distinct
 from . import candidates as cd
@@ -215,12 +215,21 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
             if best["effect"] == "turbulence" or not gap["significant"]:
                 break
     stand = _validate(steps, models, channels)
+    reason = ("does not explain the misfit of the channels it claims ({}: {:.0f} % of their excess over the noise "
+              "floor removed)".format(", ".join(steps[stand]["claimed_channels"]), 100 * (steps[stand]["explained"] or 0))
+              if stand < len(steps) else None)
+    gap = st.remaining_gap(blks, models[stand].z, models[stand].floors, rng)
+    if gap["significant"]:
+        # A process-side gap remains: a measurement-side effect (camera, lens, IMU) may be soaking
+        # up its slow part in the sensors it acts on, so it is not named.
+        k = next((k for k in range(stand) if steps[k]["effect"] in MEASUREMENT_EFFECTS), stand)
+        if k < stand:
+            stand, reason = k, ("a measurement-side effect, named only when no gap remains: a model error "
+                                "elsewhere can look like it in the sensors it acts on")
+            gap = st.remaining_gap(blks, models[stand].z, models[stand].floors, rng)
     final = models[stand]
-    gap = st.remaining_gap(blks, final.z, final.floors, rng)
     for step in steps[stand:]:
-        step["rejected"] = ("does not explain the misfit of the channels it claims "
-                            f"({', '.join(step['claimed_channels'])}: {100 * (step['explained'] or 0):.0f} % of their "
-                            f"excess over the noise floor removed)") if step is steps[stand] else "after a rejected step"
+        step["rejected"] = reason if step is steps[stand] else "after a rejected step"
     selected = steps[:stand]
     unexplained = bool(gap["significant"] or stand < len(steps))
     report["candidates"] = sorted(first_step or [], key=lambda c: (not c["significant"], -(c["step_shrink"] or 0)))

@@ -124,7 +124,7 @@ def residual_model(flight: Flight, trim, record_meta: dict, channels, dt: float,
     return ResidualModel(Phi, 0.5 * (Q + Q.transpose(0, 2, 1)), P0, np.hstack([C, D @ Hg]))
 
 
-def _heading_turn(psi, channels, E, back: bool = False) -> np.ndarray:
+def heading_turn(psi, channels, E, back: bool = False) -> np.ndarray:
     """vn, ve turned into the heading axes (forward, right) by the measured heading psi, where the
     model trimmed at heading 0 gives them and the gusts act; back: from heading axes to north, east."""
     E = np.array(E, float)
@@ -144,7 +144,7 @@ def _record_problem(flight, trim, rec, M, Y, channels, step, sensor_effects):
         raise ValueError(f"{rec.source}: noise_std of vn ({rec.noise_std['vn']}) and ve ({rec.noise_std['ve']}) "
                          f"differ; turning them into heading axes needs them equal")
     R = np.array([rec.noise_std[c] ** 2 for c in channels])
-    E = _heading_turn(rec.channel("psi"), channels, M - Y)
+    E = heading_turn(rec.channel("psi"), channels, M - Y)
     return residual_model(flight, trim, rec.meta, channels, 1.0 / float(rec.rate_hz), step, sensor_effects), E, R
 
 
@@ -211,7 +211,7 @@ def judge_turbulence(flight: Flight, sensor_effects, train_runs, holdout_runs, c
         model, E, R = _record_problem(flight, trim, rec, M, Y, channels, step, sensor_effects)
         f = model.innovations(sigma, E, R)
         nis.append(f["innovations"] ** 2 / f["innovation_variance"])
-        nu = _heading_turn(rec.channel("psi"), channels, f["innovations"], back=True)
+        nu = heading_turn(rec.channel("psi"), channels, f["innovations"], back=True)
         runs.append((rec, M, M - nu))
         q_res += _whiteness(rec, M - Y, channels, int(config["max_lag"]))
         q_inn += _whiteness(rec, nu, channels, int(config["max_lag"]))
