@@ -10,7 +10,8 @@ debian_install libeigen3-dev libsundials-dev libceres-dev cmake ninja-build g++
 if [ -n "$VENV" ]; then
   echo "alexcore setup: $(command -v python3) is externally managed (PEP 668): installing into $VENV"
   debian_install python3-venv python3-dev
-  [ -x "$PY" ] || python3 -m venv "$VENV"
+  # (Re)made when it has no pip, e.g. when made before python3-venv was installed.
+  "$PY" -m pip --version >/dev/null 2>&1 || python3 -m venv --clear "$VENV"
 fi
 
 "$PY" -m pip install -q --upgrade pip >/dev/null 2>&1 || true

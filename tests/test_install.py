@@ -45,6 +45,15 @@ def test_the_command_line_builds_its_parser_without_heavy_libraries():
     assert loaded == []
 
 
+def test_simulate_loads_neither_opencv_nor_matplotlib_nor_scipy(tmp_path):
+    """Each command imports what it uses: a simulated flight needs pandas (records), not the rest."""
+    code = (f"import sys, json; from alexcore.cli import main; "
+            f"main(['simulate', '--card', 'trim', '--duration', '2', '--out', {str(tmp_path / 'sim')!r}]); "
+            f"print(json.dumps([m for m in {HEAVY!r} if m in sys.modules]))")
+    assert json.loads(_fresh(code).splitlines()[-1]) == ["pandas"]
+    assert (tmp_path / "sim.csv").is_file()
+
+
 def test_one_version(capsys):
     from importlib.metadata import version
     with pytest.raises(SystemExit) as exit_:
