@@ -3,7 +3,6 @@ import json
 import sys
 from pathlib import Path
 
-
 from ..parallel import worker_count
 
 
@@ -16,7 +15,7 @@ def add_parser(sub):
     p.add_argument("--effects", action="append", default=[], metavar="ID:param=value,...",
                    help="switch an effect on in the model (repeatable); its parameters are named effect.param")
     p.add_argument("--holdout", nargs="+", default=[], help="records to validate the fitted model on")
-    p.add_argument("--workers", type=worker_count,
+    p.add_argument("--workers", type=worker_count, metavar="N",
                    help="threads for the Jacobian (default: one per core this process may use)")
     p.add_argument("--out", required=True, help="output directory: fit.json and fit.png")
     p.set_defaults(func=run)
