@@ -11,3 +11,4 @@ void bind_reconstruction(nanobind::module_& m);
 void bind_serialization(nanobind::module_& m);
 void bind_sensors(nanobind::module_& m);
 void bind_estimation(nanobind::module_& m);
+void bind_interrupt(nanobind::module_& m);

@@ -11,6 +11,7 @@ NB_MODULE(_core, m) {
   nb::set_leak_warnings(false);
   nb::exception<alexcore::ModelError>(m, "ModelError", PyExc_ValueError);
   nb::exception<alexcore::SimulationError>(m, "SimulationError", PyExc_RuntimeError);
+  bind_interrupt(m);
   bind_multibody(m);
   bind_system(m);
   bind_equilibrium(m);

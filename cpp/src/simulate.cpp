@@ -11,6 +11,7 @@
 #include "alexcore/algorithms.hpp"
 #include "alexcore/dae.hpp"
 #include "alexcore/eigen_linear_solver.hpp"
+#include "alexcore/interrupt.hpp"
 
 namespace alexcore {
 
@@ -45,7 +46,7 @@ struct IdaRun {
   std::vector<int> sensitivity_parameters;
   std::vector<double> sensitivity_steps;
   std::string last_error, callback_error;
-  bool out_of_time = false;
+  bool out_of_time = false, interrupted = false;
   SensitivityCorrectorTest sensitivity_test;
   void* mem = nullptr;  // for the error weights and step size the Jacobian needs
   N_Vector ewt = nullptr;
@@ -57,6 +58,12 @@ int residual_fn(sunrealtype t, N_Vector y, N_Vector yp, N_Vector r, void* user) 
   DaeWorkspace& ws = run->ws;
   if (ws.has_deadline && (ws.evals & 255) == 0 && std::chrono::steady_clock::now() > ws.deadline) {
     run->out_of_time = true;
+    return -1;
+  }
+  try {
+    check_interrupt();
+  } catch (const Interrupted&) {  // IDAS is C: the exception may not cross it
+    run->interrupted = true;
     return -1;
   }
   try {
@@ -408,6 +415,7 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
       if (tret >= t_out[k]) break;
     }
     if (flag < 0) {
+      if (run.interrupted) throw Interrupted();
       sunrealtype tcur = tret;
       IDAGetCurrentTime(ida.mem, &tcur);
       std::ostringstream msg;

@@ -4,6 +4,7 @@
 #include <Eigen/Cholesky>
 
 #include "alexcore/estimation/filter_error.hpp"
+#include "alexcore/interrupt.hpp"
 
 namespace alexcore {
 
@@ -87,6 +88,7 @@ class FilterErrorLikelihood final : public LikelihoodModel {
     int row = 0;
     try {
       for (int k = 0; k < N; ++k) {
+        check_interrupt();
         if (k > 0) {
           // Prediction: the state by the integrator; its transition matrix is what RK4
           // gives for the system linearised about the estimate (4th-order Taylor series).

@@ -1,4 +1,5 @@
 #include "alexcore/estimation/linear_filter.hpp"
+#include "alexcore/interrupt.hpp"
 
 #include <cmath>
 #include <limits>
@@ -37,6 +38,7 @@ LinearFilterPass linear_filter_innovations(const MatrixX& Phi, const MatrixX& Q,
   Eigen::LLT<MatrixX> llt;
   std::vector<Eigen::Index> valid;
   for (Eigen::Index k = 0; k < N; ++k) {
+    check_interrupt();
     if (k > 0) {
       x = Phi * x;
       PhiP.noalias() = Phi * P;

@@ -2,6 +2,7 @@
 #include <sstream>
 
 #include "alexcore/estimation/state_space.hpp"
+#include "alexcore/interrupt.hpp"
 
 namespace alexcore {
 
@@ -51,6 +52,7 @@ void simulate_state_space(StateSpaceSystem& system, const StateSpaceRecord& reco
   if (X) X->resize(N, nx);
   VectorX x = x0, y;
   for (int k = 0; k < N; ++k) {
+    check_interrupt();
     if (k > 0)
       propagate_state(system, record.t[k - 1], record.t[k] - record.t[k - 1], record.U.row(k - 1).transpose(),
                       record.U.row(k).transpose(), p, options, x);

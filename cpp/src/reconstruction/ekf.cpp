@@ -1,4 +1,5 @@
 #include "alexcore/reconstruction/ekf.hpp"
+#include "alexcore/interrupt.hpp"
 
 #include <cmath>
 #include <string>
@@ -271,6 +272,7 @@ FilterPass run_ekf(const FlightMeasurements& z, const ReconstructionOptions& o) 
   MatrixX F = MatrixX::Identity(kNavigationRows, l.size), Q(l.size, l.size);
   Vector3 gyro_held = first_sample(z.gyro, "p q r"), accel_held = first_sample(z.accel, "ax ay az");
   for (int k = 0; k < n; ++k) {
+    check_interrupt();
     if (k > 0) {
       x = propagate(l, o, x, step_input(z.gyro, k, gyro_held), step_input(z.accel, k, accel_held), z.dt, F, Q);
       P = apply_transition(F, apply_transition(F, P).transpose()) + Q;  // F P F^T + Q, P symmetric

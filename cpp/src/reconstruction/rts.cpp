@@ -1,4 +1,5 @@
 #include "alexcore/reconstruction/rts.hpp"
+#include "alexcore/interrupt.hpp"
 
 #include <string>
 
@@ -17,6 +18,7 @@ SmoothedTrajectory rts_smooth(const FilterPass& pass) {
   s.state[n - 1] = pass.filtered[n - 1];
   s.cov[n - 1] = pass.filtered_cov[n - 1];
   for (int k = n - 2; k >= 0; --k) {
+    check_interrupt();
     // Gain C = P_f F^T P_p^-1, from the symmetric solve P_p C^T = F P_f.
     const Eigen::LLT<MatrixX> predicted(pass.predicted_cov[k + 1]);
     if (predicted.info() != Eigen::Success)
