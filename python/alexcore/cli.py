@@ -8,6 +8,7 @@ import pkgutil
 import sys
 
 from . import commands
+from .interrupts import Terminated, signals_as_exceptions
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -23,10 +24,15 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        with signals_as_exceptions():
+            return int(args.func(args) or 0)
     except (ValueError, RuntimeError, OSError) as e:
         print(f"alexcore {args.command}: error: {e}", file=sys.stderr)
         return 2
+    except (KeyboardInterrupt, Terminated) as e:   # the shell's 128 + signal number
+        word, status = ("terminated", 143) if isinstance(e, Terminated) else ("interrupted", 130)
+        print(f"alexcore {args.command}: {word}", file=sys.stderr)
+        return status
 
 
 if __name__ == "__main__":

@@ -26,6 +26,7 @@ import pandas as pd
 
 from .atomic import atomic_outputs
 from .cards import load_card
+from .interrupts import ignore_sigint
 from .records import DATA_DIR
 
 CONFIG = tomllib.loads((DATA_DIR / "studies.toml").read_text())
@@ -110,7 +111,8 @@ def run_flights(jobs: list[dict], workers: int = CONFIG["workers"], progress=Non
             runs[job["label"]] = r = fly(job)
             say(f"[{k + 1}/{len(jobs)}] {r.label}: {r.error or 'ok'} ({r.elapsed_s:.1f} s)")
         return runs
-    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=ignore_sigint) as pool:
         futures = {pool.submit(fly, job): job["label"] for job in jobs}
         for k, fut in enumerate(as_completed(futures)):
             runs[futures[fut]] = r = fut.result()
