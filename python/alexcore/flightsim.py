@@ -138,7 +138,8 @@ def simulate_record(source: Card | Record | str, duration: float | None = None, 
                     "trim": {"airspeed_ms": float(trim.airspeed), "sink_rate_ms": float(trim.sink_rate),
                              "glide_ratio": float(trim.glide_ratio), "alpha_rad": float(trim.alpha)}},
         "simulator": CONFIG["simulator"],
-        "simulation_stats": _jsonable(traj.stats),
+        # Without the wall-clock time: the same command and seed write the same bytes.
+        "simulation_stats": _jsonable({k: v for k, v in traj.stats.items() if k != "wall_s"}),
     }
     say(f"simulate: done in {time.perf_counter() - started:.1f} s")
     return record, truth
