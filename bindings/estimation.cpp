@@ -136,6 +136,7 @@ void bind_estimation(nb::module_& m) {
       .def_rw("upper", &EstimatorOptions::upper)
       .def_rw("parameter_names", &EstimatorOptions::parameter_names)
       .def_rw("output_names", &EstimatorOptions::output_names)
+      .def_rw("sample_times", &EstimatorOptions::sample_times)
       .def_prop_rw("finite_difference",
                    [](const EstimatorOptions& o) { return o.finite_difference == FiniteDifference::Central ? "central" : "forward"; },
                    [](EstimatorOptions& o, const std::string& s) {

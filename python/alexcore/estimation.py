@@ -343,10 +343,11 @@ def fit(model, t, u, y, params=None, method="output-error", *, bounds=None, chan
     shared = [n for n in params if n not in per_record]
     names = list(shared)
     stacked = _core.StackedSimulator(len(shared) + len(records) * (len(per_record) + len(x0_states)))
-    ys, keep = [], []
+    ys, ts, keep = [], [], []
     for r, (tr, ur, yr) in enumerate(records):
         tr, ur = _record_arrays(model, tr, ur)
         ys.append(_measurements(model, tr, yr, channels))
+        ts.append(tr)
         tag = f"[{r}]" if several else ""
         own = [f"{n}{tag}" for n in per_record] + [f"x0.{s}{tag}" for s in x0_states]
         index = [names.index(n) for n in shared] + list(range(len(names), len(names) + len(own)))
@@ -358,6 +359,7 @@ def fit(model, t, u, y, params=None, method="output-error", *, bounds=None, chan
     opts = _options(_core.OutputErrorOptions(), names, model.outputs, bounds, max_iterations, tolerance,
                     finite_difference)
     opts.max_outer_iterations = int(max_noise_updates)
+    opts.sample_times = np.concatenate(ts)
     w = np.ones(len(model.outputs))
     if weights is not None:
         w = _per_output(model, weights, 1.0)

@@ -195,6 +195,7 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     opts = _core.OutputErrorOptions()
     opts.parameter_names = fitted
     opts.output_names = channels
+    opts.sample_times = np.concatenate([rec.t for rec in recs])
     opts.max_iterations = int(max_iterations or CONFIG["max_iterations"])
     opts.max_outer_iterations = int(CONFIG["max_noise_updates"])
     opts.tolerance = float(CONFIG["tolerance"])

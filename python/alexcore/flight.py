@@ -121,6 +121,7 @@ class Flight:
         self.system = system
         self.effects = list(effects)
         self._overrides = dict(params)
+        self.stroke_limits = None   # (min, max) [m] of delta_l, delta_r: the model file's [actuator] stroke_m
 
     @classmethod
     def build(cls, effects=(), params: dict | None = None, rigid: bool = False, model_file=None) -> "Flight":
@@ -132,6 +133,8 @@ class Flight:
             desc.system.parameter_index(name)   # unknown names raise, naming them
         system = desc.system
         flight = cls(desc, system, effects, params)
+        limits = raw.get("actuator", {}).get("stroke_m")
+        flight.stroke_limits = None if limits is None else (float(limits[0]), float(limits[1]))
         if rigid:
             flight.system = _core.lock_relative_motion(system, _core.neutral(system.model))
         return flight
@@ -158,6 +161,8 @@ class Flight:
     # Inputs -------------------------------------------------------------
     def input_table(self, t, delta_l, delta_r, gusts=None) -> _core.InputTable:
         t = np.asarray(t, float)
+        for name, stroke in (("delta_l", delta_l), ("delta_r", delta_r)):
+            self._check_stroke(name, t, np.broadcast_to(np.asarray(stroke, float), t.shape))
         u = np.zeros((len(t), len(self.system.input_names)))
         names = list(self.system.input_names)
         u[:, names.index("delta_l")] = delta_l
@@ -167,6 +172,18 @@ class Flight:
                 u[:, names.index(g)] = gusts[:, k]
         # Held beyond the end, so the integrator may step past the last output.
         return _core.InputTable(names, np.append(t, t[-1] + 1e3), np.vstack([u, u[-1]]))
+
+    def _check_stroke(self, name, t, stroke):
+        """Beyond its travel the line tension keeps growing with the stroke: a 100 m stroke flies
+        at accelerations of 10^4 m/s^2 instead of failing. (NaN and inf the input table refuses.)"""
+        if self.stroke_limits is None:
+            return
+        lo, hi = self.stroke_limits
+        outside = np.flatnonzero((stroke < lo) | (stroke > hi))
+        if outside.size:
+            k = outside[0]
+            raise ValueError(f"input {name} = {stroke[k]:g} m at t = {t[k]:g} s is outside the actuator's stroke "
+                             f"range [{lo:g}, {hi:g}] m ([actuator] stroke_m of the model file)")
 
     def gusts(self, t, trim: TrimState, seed: int) -> np.ndarray | None:
         turb = next((e for e in self.effects if e["name"] == "turbulence"), None)

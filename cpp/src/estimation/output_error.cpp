@@ -1,5 +1,6 @@
 #include <cmath>
 #include <limits>
+#include <sstream>
 
 #include "alexcore/estimation/output_error.hpp"
 
@@ -11,6 +12,13 @@ std::string channel_name(const EstimatorOptions& o, int j) {
   return "output channel " + std::to_string(j);
 }
 
+std::string sample_name(const EstimatorOptions& o, int k) {
+  std::ostringstream m;
+  m << "sample " << k;
+  if (o.sample_times.size() > k) m << " (t = " << o.sample_times[k] << " s)";
+  return m.str();
+}
+
 // The data shared by a likelihood model and its clones.
 struct OutputErrorData {
   MatrixX Y_measured;
@@ -19,6 +27,7 @@ struct OutputErrorData {
   VectorX R;                  // diagonal noise variances
   VectorX n_valid;            // valid samples per used channel
   bool estimate_R = true;
+  const EstimatorOptions* options = nullptr;  // for the names in messages
 };
 
 class OutputErrorLikelihood final : public LikelihoodModel {
@@ -92,8 +101,27 @@ class OutputErrorLikelihood final : public LikelihoodModel {
         }
       // A floor keeps a perfectly fitted channel from getting an infinite weight.
       R[j] = n ? std::max(s / n, 1e-14 * std::max(sy / n, 1e-300)) : std::numeric_limits<double>::quiet_NaN();
+      if (n && !std::isfinite(R[j])) overflow(j);
     }
     return R;
+  }
+
+  // A mean square residual beyond the doubles (a measurement of 1e300) would make
+  // the channel's weight 0 and the cost infinite: name the largest residual.
+  [[noreturn]] void overflow(int j) const {
+    const MatrixX& Ym = data_->Y_measured;
+    int worst = 0;
+    double largest = -1.0;
+    for (int k = 0; k < Ym.rows(); ++k)
+      if (std::isfinite(Ym(k, j)) && !(std::abs(Ym(k, j) - Y_(k, j)) <= largest)) {
+        largest = std::abs(Ym(k, j) - Y_(k, j));
+        worst = k;
+      }
+    std::ostringstream m;
+    m << channel_name(*data_->options, j) << ": the mean square residual overflows; the largest residual is "
+      << largest << " at " << sample_name(*data_->options, worst) << ", measured " << Ym(worst, j) << ", simulated "
+      << Y_(worst, j);
+    throw ModelError(m.str());
   }
 
   const MatrixX& simulated() const { return Y_; }
@@ -155,12 +183,16 @@ EstimationResult estimate_output_error(OutputSimulator& simulator, const MatrixX
       throw ModelError(channel_name(options, j) + " is used but has no valid (non-NaN) samples");
   }
   for (int k = 0; k < N; ++k)
-    for (int j = 0; j < ny; ++j)
+    for (int j = 0; j < ny; ++j) {
+      if (std::isinf(Y_measured(k, j)))  // NaN is a missing sample, an infinity an error
+        throw ModelError(channel_name(options, j) + " is infinite at " + sample_name(options, k));
       if (data->weights[j] > 0.0 && std::isfinite(Y_measured(k, j))) {
         data->row.push_back(k);
         data->col.push_back(j);
       }
+    }
   data->estimate_R = options.estimate_R;
+  data->options = &options;
   if (options.R.size()) {
     if (options.R.size() != ny || !(options.R.array() > 0.0).all())
       throw ModelError("R must hold one positive variance per output channel");
@@ -171,6 +203,13 @@ EstimationResult estimate_output_error(OutputSimulator& simulator, const MatrixX
     data->R = VectorX::Ones(ny);  // replaced from the residuals at the start values
   }
 
+  // Each estimated variance takes a sample too: a 1-row record has nothing left for the parameters.
+  const int n_estimated = simulator.n_parameters() +
+                          (options.estimate_R ? static_cast<int>((data->weights.array() > 0.0).count()) : 0);
+  if (static_cast<int>(data->row.size()) <= n_estimated)
+    throw ModelError("the records are too short: " + std::to_string(data->row.size()) + " valid samples for " +
+                     std::to_string(n_estimated) + " estimated values (" + std::to_string(simulator.n_parameters()) +
+                     " parameters" + (options.estimate_R ? " and a noise variance per channel)" : ")"));
   OutputErrorLikelihood model(simulator, data);
   EstimationResult result = estimate_by_relaxation(model, theta0, options, progress);
   VectorX r;

@@ -11,6 +11,8 @@
 namespace alexcore {
 
 namespace {
+constexpr double kEdgeDecrement = 0.5;  // likelihood units
+
 std::string parameter_name(const EstimatorOptions& o, int i) {
   if (static_cast<int>(o.parameter_names.size()) > i) return o.parameter_names[i];
   return "theta[" + std::to_string(i) + "]";
@@ -20,6 +22,15 @@ std::string parameter_name(const EstimatorOptions& o, int i) {
 bool pushed_out(const EstimatorOptions& o, const VectorX& theta, const VectorX& g, int i) {
   return (o.lower.size() && theta[i] <= o.lower[i] && g[i] > 0.0) ||
          (o.upper.size() && theta[i] >= o.upper[i] && g[i] < 0.0);
+}
+
+// 1/2 |P r|^2, P the projection onto the columns `free` of J: the decrease of
+// 1/2|r|^2 that a Gauss-Newton step in those parameters predicts.
+double projected_decrement(const MatrixX& J, const VectorX& r, const std::vector<int>& free) {
+  if (free.empty()) return 0.0;
+  const MatrixX Jf = J(Eigen::all, free);
+  const VectorX x = Jf.colPivHouseholderQr().solve(r);
+  return 0.5 * (Jf * x).squaredNorm();
 }
 
 // The whole residual vector as one Ceres cost function; Jacobian from the
@@ -48,11 +59,11 @@ class ModelCost final : public ceres::CostFunction {
       VectorX r;
       if (jacobians && jacobians[0]) {
         MatrixX J;
-        if (!jacobian(theta, r, J)) return false;
+        if (!jacobian(theta, r, J)) return reject(theta);
         Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
             jacobians[0], J.rows(), J.cols()) = J;
       } else if (!evaluate(theta, r)) {
-        return false;
+        return reject(theta);
       }
       Eigen::Map<VectorX>(residuals, r.size()) = r;
       return true;
@@ -113,9 +124,19 @@ class ModelCost final : public ceres::CostFunction {
   }
 
   mutable std::exception_ptr error;
+  // Trial points the model could not evaluate, and the last of them: reported, as they
+  // may fence the search in where the optimum lies beyond.
+  mutable int rejected = 0;
+  mutable VectorX last_rejected;
   bool speculate = true;  // the start point's Jacobian is always needed
 
  private:
+  bool reject(const VectorX& theta) const {
+    ++rejected;
+    last_rejected = theta;
+    return false;
+  }
+
   ResidualModel& model_;
   const EstimatorOptions& options_;
   const VectorX& scale_;
@@ -190,10 +211,7 @@ class ProgressRelay final : public ceres::IterationCallback {
       // (Ceres' projected steps at the bound were rejected five times in a row).
       else if (i < n_held_) newly_pinned_ = true;
     }
-    if (free.empty()) return 0.0;
-    const MatrixX Jf = J(Eigen::all, free);
-    const VectorX x = Jf.colPivHouseholderQr().solve(r);
-    return 0.5 * (Jf * x).squaredNorm();
+    return projected_decrement(J, r, free);
   }
 
   ModelCost& cost_;
@@ -268,6 +286,8 @@ EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& t
   if (!cost.evaluate(theta, r))
     throw SimulationError("the model cannot be evaluated at the start values (the simulation diverges)");
   result.cost_initial = 0.5 * r.squaredNorm() + model.cost_offset();
+  if (!std::isfinite(result.cost_initial))
+    throw SimulationError("the cost at the start values is not finite (a residual or a noise variance overflows)");
   double previous = result.cost_initial;
   result.cost = previous;
 
@@ -336,6 +356,25 @@ EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& t
   // Cramer-Rao bounds from the whitened measurement residuals at the estimate.
   MatrixX J;
   if (!cost.jacobian(theta, r, J)) throw SimulationError("the Jacobian cannot be evaluated at the estimate");
+  if (cost.rejected > 0) {
+    std::ostringstream m;
+    m << cost.rejected << " trial points could not be evaluated (the simulation failed or its outputs were not "
+      << "finite), the last at";
+    for (int i = 0; i < n; ++i) m << (i ? ", " : " ") << parameter_name(options, i) << " = " << cost.last_rejected[i];
+    // Stopped against them, not at an optimum, when a Gauss-Newton step (off the bounds it
+    // pushes against) still promises half a likelihood unit: the optimum lies about a
+    // Cramer-Rao std or more beyond, and the std at the edge means nothing.
+    const VectorX g = J.transpose() * r;
+    std::vector<int> free;
+    for (int i = 0; i < n; ++i)
+      if (!pushed_out(options, theta, g, i)) free.push_back(i);
+    if (result.converged && projected_decrement(J, r, free) > kEdgeDecrement) {
+      result.converged = false;
+      result.message = "not converged: stopped against parameter values where the model cannot be evaluated";
+      result.warnings.push_back(result.message);
+    }
+    result.warnings.push_back(m.str());
+  }
   result.cramer_rao = cramer_rao(J.topLeftCorner(model.n_information_residuals(), model.n_information_parameters()),
                                  options.rank_tolerance,
                                  options.correlation_threshold);

@@ -36,6 +36,7 @@ struct EstimatorOptions {
   VectorX lower, upper;           // bounds on theta; empty = unbounded
   std::vector<std::string> parameter_names;  // for messages and warnings; optional
   std::vector<std::string> output_names;     // likewise, per output channel
+  VectorX sample_times;                      // likewise, per measurement row [s]
   FiniteDifference finite_difference = FiniteDifference::Forward;
   double fd_step = 0.0;           // relative step; 0 = 1e-6 (forward) or 1e-4 (central)
   VectorX parameter_scale;        // typical magnitudes (step floor); empty = |theta0|, at least 1e-3
