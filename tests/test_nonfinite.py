@@ -79,3 +79,13 @@ def test_an_infinite_measurement_names_channel_and_time():
     y[40, 0] = math.inf
     with pytest.raises(ac.ModelError, match=r"'x' is infinite at sample 40 \(t = 2 s\)"):
         ac.fit(first_order(math.inf), t, u, y, params=["a"], progress=False)
+
+
+def test_a_parameter_that_is_not_finite_is_named():
+    flight = Flight.build()
+    t = np.arange(0.0, 2.0, 0.02)
+    trim = flight.trim(0.0, 0.0)
+    with pytest.raises(ac.ModelError, match="parameter 'Cnda' is nan"):
+        flight.simulate(t, 0.1, 0.0, x0=trim, params={"Cnda": math.nan})
+    with pytest.raises(ac.ModelError, match="parameter 'CLa' is inf"):
+        flight.trim(0.0, 0.0, params={"CLa": math.inf})

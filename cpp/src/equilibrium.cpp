@@ -3,6 +3,7 @@
 
 #include "alexcore/algorithms.hpp"
 #include "alexcore/equilibrium.hpp"
+#include "alexcore/parameter_check.hpp"
 
 namespace alexcore {
 
@@ -56,6 +57,7 @@ VectorX project_configuration(const System& sys, Data& data, const VectorX& q0) 
 SteadyState solve_steady_state(const System& sys, const VectorX& p, const InputTable& inputs,
                                const SteadyStateProblem& pb) {
   const Model& model = sys.model;
+  check_parameter_values(sys, p);
   check_configuration(model, pb.q);
   check_velocity(model, pb.v);
   std::vector<int> free_q = pb.free_q;

@@ -12,6 +12,7 @@
 #include "alexcore/dae.hpp"
 #include "alexcore/eigen_linear_solver.hpp"
 #include "alexcore/interrupt.hpp"
+#include "alexcore/parameter_check.hpp"
 
 namespace alexcore {
 
@@ -223,6 +224,7 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
                     const SensitivityRequest* sensitivity) {
   const auto wall0 = std::chrono::steady_clock::now();
   inputs.check();
+  check_parameter_values(sys, params);
   if (t_out.size() < 1) throw ModelError("simulate: no output times");
   for (int k = 1; k < t_out.size(); ++k)
     if (!(t_out[k] > t_out[k - 1])) throw ModelError("simulate: output times must be strictly increasing");

@@ -2,6 +2,7 @@
 #include <sstream>
 
 #include "alexcore/algorithms.hpp"
+#include "alexcore/parameter_check.hpp"
 #include "alexcore/system.hpp"
 
 namespace alexcore {
@@ -22,6 +23,17 @@ int Parameters::add(const std::string& name, double value) {
   values.conservativeResize(values.size() + 1);
   values[values.size() - 1] = value;
   return static_cast<int>(names.size()) - 1;
+}
+
+void check_parameter_values(const System& sys, const VectorX& p) {
+  for (int i = 0; i < p.size(); ++i)
+    if (!std::isfinite(p[i])) {
+      std::ostringstream m;
+      m << "parameter '" << (i < static_cast<int>(sys.parameters.names.size()) ? sys.parameters.names[i]
+                                                                              : "p[" + std::to_string(i) + "]")
+        << "' is " << p[i];
+      throw ModelError(m.str());
+    }
 }
 
 void InputTable::check() const {
