@@ -69,9 +69,11 @@ def test_a_fit_fenced_in_by_nan_model_outputs_is_not_converged():
     assert not r.converged
     assert any("cannot be evaluated" in w for w in r.warnings), r.warnings
     assert any("could not be evaluated" in w and "a = " in w for w in r.warnings), r.warnings
-    # Without the edge, the same fit converges to the truth (the check is not a false alarm).
-    free = ac.fit(first_order(math.inf), t, u, y, params=["a"], progress=False)
-    assert free.converged and abs(free.parameters["a"].value + 0.9) < 3 * free.parameters["a"].std
+    # With the edge beyond the optimum, the trial points past it are rejected and reported, and the
+    # fit converges to the truth: no false alarm.
+    inside = ac.fit(first_order(-0.5), t, u, y, params=["a"], progress=False)
+    assert inside.converged and abs(inside.parameters["a"].value + 0.9) < 3 * inside.parameters["a"].std
+    assert any("could not be evaluated" in w for w in inside.warnings), inside.warnings
 
 
 def test_an_infinite_measurement_names_channel_and_time():
