@@ -132,3 +132,13 @@ def test_signal_ends_a_study_and_its_workers(tmp_path, signum):
     assert len(session_processes(study.proc.pid)) >= 3, "no worker processes to end"
     assert_stopped(study, signum, "study")
     assert not (out / "study").exists() or list((out / "study").iterdir()) == []
+
+
+def test_sigint_during_fit_iterations_stops_it(tmp_path, short_record):
+    # Inside the C++ estimator: the sensitivity runs on their threads stop with the main one.
+    out = tmp_path / "fit"
+    fit = Command(["fit", str(short_record), "--params", "Cnda,Cnr,Clda", "--out", str(out)], tmp_path / "cwd")
+    wait_until(lambda: fit.said("[fit] iteration   1") or not running(fit), 300, "the fit's iterations")
+    assert running(fit), fit.stderr.read_text()
+    assert_stopped(fit, signal.SIGINT, "fit")
+    assert not out.exists() or list(out.iterdir()) == []
