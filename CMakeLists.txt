@@ -38,8 +38,9 @@ if(ALEXCORE_PYTHON)
     install(TARGETS _core LIBRARY DESTINATION alexcore)
   else()
     # Developer build: put the module beside the package sources, so that
-    # PYTHONPATH=python finds it without an install.
-    set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/python/alexcore)
+    # PYTHONPATH=python finds it without an install (scripts/sanitize.sh puts its own elsewhere).
+    set(ALEXCORE_MODULE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/python/alexcore CACHE PATH "where a developer build puts _core")
+    set_target_properties(_core PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${ALEXCORE_MODULE_DIR})
   endif()
 endif()
 
