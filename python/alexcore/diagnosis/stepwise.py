@@ -20,6 +20,7 @@ import numpy as np
 
 from ..fitting import _records, fit_records, simulate_records
 from ..flight import MEASUREMENT_EFFECTS, Flight
+from ..interrupts import ignore_sigint
 from ..parallel import require_dask, worker_processes
 from ..records import check_distinct
 from . import candidates as cd
@@ -54,7 +55,7 @@ def _executor(scheduler, max_workers, n_tasks):
             yield client.get_executor(), max(1, min(sum(client.nthreads().values()), n_tasks))
     else:
         n = worker_processes(max_workers, n_tasks)
-        with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn")) as pool:
+        with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"), initializer=ignore_sigint) as pool:
             yield pool, n
 
 
