@@ -48,7 +48,7 @@ def spoilt_model(tmp_path, old, new, count=1):
     ("[[constraint]]", "[[constraints]]", r"top level: unknown key 'constraints' \(did you mean 'constraint'\?\)"),
     ('canopy = { origin', 'canopy = { orgin', r"frames.canopy: unknown key 'orgin'"),
     ('p = [0.0, -0.15, -0.65]', 'point = [0.0, -0.15, -0.65]', r"sites.strap_l: unknown key 'point'"),
-    ('enabled = false\nchannels', 'enable = false\nchannels', r"\[actuator\]: unknown key 'enable'"),
+    ('enabled = false\n# The actuator', 'enable = false\n# The actuator', r"\[actuator\]: unknown key 'enable'"),
     ('type = "hinge"', 'type = "hinje"', r"constraint\[0\] 'canopy_lines_r': unknown constraint type 'hinje'"),
     ('cd_psi2 = "relative', 'cd_psi = "relative', r"force\[8\] 'aerodynamics' \(parafoil_aero\): unknown key 'cd_psi'"),
     ('p = { frame = "canopy", p = [0.0, 0.0, 0.0] } }', 'p = { frame = "canopy", q = [0.0, 0.0, 0.0] } }',
