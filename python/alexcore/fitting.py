@@ -9,7 +9,6 @@ import math
 import sys
 import tomllib
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -21,7 +20,7 @@ from .flightsim import initial_heading
 from .model import DATA_DIR
 from .parallel import available_cores
 from .records import Record, RecordError, check_distinct, read_record, require_channels
-from .sensors import SENSOR_CHANNELS, sensor_config
+from .sensors import SENSOR_CHANNELS, meta_for_channels, sensor_config
 
 CONFIG = tomllib.loads((DATA_DIR / "fitting.toml").read_text())
 
@@ -93,7 +92,7 @@ def record_simulator(flight: Flight, record: Record, fitted: list[str], channels
         raise RecordError(f"{record.source}: the inputs delta_l, delta_r have missing samples")
     trim = flight.trim(float(dl[0]), float(dr[0]), heading=initial_heading(record), params=params,
                        position=tuple(CONFIG["start_position_ned_m"]))
-    cfg = sensor_config(flight.description, record.meta, [e for e in effect_dicts(effects)
+    cfg = sensor_config(flight.description, meta_for_channels(record.meta, channels), [e for e in effect_dicts(effects)
                                                            if e["name"] in MEASUREMENT_EFFECTS])
     opt = _core.SimulationOptions()
     opt.rtol = CONFIG["rtol"]

@@ -11,7 +11,6 @@ choices: docs/sensors.md; defaults: data/sensors.toml.
 from __future__ import annotations
 
 import copy
-import math
 import tomllib
 from pathlib import Path
 
@@ -32,6 +31,18 @@ _WRAPPED = ("phi", "psi", "psi_rel")   # angles in (-pi, pi]
 def record_meta_template() -> dict:
     """The sensor part of a record's JSON (format, rates, noise_std, camera, markers): a fresh copy."""
     return copy.deepcopy(CONFIG["meta"])
+
+
+def meta_for_channels(record_meta: dict, channels) -> dict:
+    """A record's JSON for the sensor model of `channels`: a record without video (no camera or
+    marker layout) gets the built-in camera when no video channel is among them, since the sensor
+    model always has a camera; its channels are then never read."""
+    video = set(CONFIG["dropouts"]["channels"])
+    if set(channels) & video or (isinstance(record_meta.get("camera"), dict) and record_meta.get("markers_canopy_m")):
+        return record_meta
+    template = CONFIG["meta"]
+    return {**record_meta, "camera": copy.deepcopy(template["camera"]),
+            "markers_canopy_m": copy.deepcopy(template["markers_canopy_m"])}
 
 
 def camera_model(camera: Camera) -> _core.CameraModel:

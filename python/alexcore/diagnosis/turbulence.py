@@ -26,7 +26,7 @@ from scipy.optimize import minimize
 
 from .. import _core
 from ..flight import GUSTS, Flight
-from ..sensors import SENSOR_CHANNELS, sensor_config
+from ..sensors import SENSOR_CHANNELS, meta_for_channels, sensor_config
 
 GUST_NAMES = ("u", "v", "w")
 
@@ -145,7 +145,8 @@ def _record_problem(flight, trim, rec, M, Y, channels, step, sensor_effects):
                          f"differ; turning them into heading axes needs them equal")
     R = np.array([rec.noise_std[c] ** 2 for c in channels])
     E = heading_turn(rec.channel("psi"), channels, M - Y)
-    return residual_model(flight, trim, rec.meta, channels, 1.0 / float(rec.rate_hz), step, sensor_effects), E, R
+    return residual_model(flight, trim, meta_for_channels(rec.meta, channels), channels, 1.0 / float(rec.rate_hz),
+                          step, sensor_effects), E, R
 
 
 def fit_gust_intensities(problems, start: float, bounds, ftol: float, hessian_step: float):
