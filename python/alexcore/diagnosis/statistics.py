@@ -14,7 +14,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .settings import CONFIG
-from .turbulence import heading_turn
 
 
 @dataclass(frozen=True)
@@ -201,11 +200,6 @@ def input_driven_share(train_runs, holdout_runs, channels) -> dict:
     cfg = CONFIG["residual_character"]
     rate = float(holdout_runs[0][0].rate_hz)
     lags = np.arange(0, int(cfg["max_lag_s"] * rate) + 1, max(1, int(cfg["lag_step_s"] * rate)))
-    # vn, ve in heading axes (forward, right), where a response to the inputs does not turn with the heading
-    if "vn" in channels:
-        train_runs, holdout_runs = ([(rec, heading_turn(rec.channel("psi"), channels, M),
-                                      heading_turn(rec.channel("psi"), channels, Y)) for rec, M, Y in runs]
-                                    for runs in (train_runs, holdout_runs))
     floors = noise_floor(holdout_runs, channels)
     per, num, den = {}, 0.0, 0.0
     for j, c in enumerate(channels):
