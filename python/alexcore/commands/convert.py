@@ -50,10 +50,12 @@ def _meta_arg(path):
 
 
 def _mapped(args):
-    from ..records import load_mapping, read_csv_mapped
+    from ..records import RecordError, load_mapping, read_csv_mapped
     spec = load_mapping(args.mapping) if args.mapping is not None else {"columns": {}}
     columns = dict(spec["columns"])
     columns.update(_column_arg(c) for c in args.column)
+    if "t" not in columns:
+        raise RecordError("convert: --mapping or --column must map the time channel 't' (e.g. --column t=Time)")
     meta = {**spec.get("meta", {}), **_meta_arg(args.meta)}
     return read_csv_mapped(args.src, columns, rate_hz=args.rate or spec.get("rate_hz"), meta=meta,
                            delimiter=spec.get("delimiter", ",") if args.delimiter is None else args.delimiter,
