@@ -10,6 +10,8 @@ import io
 
 import numpy as np
 
+from . import statistics as st
+
 
 def _plt():
     import matplotlib
@@ -70,10 +72,7 @@ def _where_figure(where) -> str:
 
 def _misfit_channels(runs, channels, n=3) -> list[str]:
     """The n channels holding most of the noise-normalised misfit of runs."""
-    share = np.zeros(len(channels))
-    for rec, M, Y in runs:
-        sigma = np.array([rec.noise_std[c] for c in channels])
-        share += np.nansum(((M - Y) / sigma) ** 2, axis=0)
+    share = np.nansum(np.vstack(st.z2(runs, channels)), axis=0)
     return [channels[j] for j in np.argsort(-share)[:n]]
 
 
