@@ -149,7 +149,9 @@ void bind_estimation(nb::module_& m) {
       .def_rw("use_sensitivities", &EstimatorOptions::use_sensitivities)
       .def_rw("rank_tolerance", &EstimatorOptions::rank_tolerance)
       .def_rw("correlation_threshold", &EstimatorOptions::correlation_threshold)
-      .def_rw("max_lag", &EstimatorOptions::max_lag);
+      .def_rw("max_lag", &EstimatorOptions::max_lag)
+      .def_rw("record_starts", &EstimatorOptions::record_starts)
+      .def_rw("bound_max_lag", &EstimatorOptions::bound_max_lag);
   nb::class_<OutputErrorOptions, EstimatorOptions>(m, "OutputErrorOptions")
       .def(nb::init<>())
       .def_rw("weights", &OutputErrorOptions::weights)
@@ -191,6 +193,10 @@ void bind_estimation(nb::module_& m) {
       .def_ro("rank", &CramerRao::rank)
       .def_ro("rank_deficient", &CramerRao::rank_deficient)
       .def_ro("unidentifiable", &CramerRao::unidentifiable)
+      .def_ro("directions", &CramerRao::directions)
+      .def_ro("inflation", &CramerRao::inflation)
+      .def_ro("corrected_std", &CramerRao::corrected_std)
+      .def_ro("corrected_covariance", &CramerRao::corrected_covariance)
       .def_prop_ro("highly_correlated", [](const CramerRao& c) {
         std::vector<std::tuple<int, int, double>> v;
         for (const CorrelatedPair& p : c.highly_correlated) v.emplace_back(p.i, p.j, p.r);
@@ -249,4 +255,7 @@ void bind_estimation(nb::module_& m) {
         "(diagonal of S), neg_log_likelihood, n_valid.");
   m.def("channel_statistics", &channel_statistics, "residual"_a, "measured"_a, "model"_a, "max_lag"_a = 20,
         "RMS, Theil, autocorrelation and Ljung-Box whiteness of one channel's residuals (NaN = missing).");
+  m.def("colored_information", &colored_information, "G"_a, "E"_a, "record_starts"_a, "max_lag"_a = -1,
+        "The middle term B of the corrected Cramer-Rao covariance M^-1 B M^-1 (SIDPAC's m_colores): G one "
+        "R^-1-weighted sensitivity matrix (samples x parameters) per channel, E the residuals (NaN = missing).");
 }

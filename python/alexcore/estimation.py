@@ -130,8 +130,9 @@ class StateSpaceModel:
 @dataclass
 class Estimate:
     value: float
-    std: float          # Cramer-Rao standard deviation (inf: not identifiable)
+    std: float              # the std to use: Cramer-Rao corrected for coloured residuals (inf: not identifiable)
     start: float
+    cramer_rao_std: float   # the plain Cramer-Rao std (white residuals assumed): smaller when they are coloured
 
     @property
     def relative_std(self):
@@ -172,15 +173,33 @@ class FitResult:
     rank_deficient: bool
     unidentifiable: list
     singular_values: np.ndarray
+    directions: np.ndarray           # columns: parameter directions (normalised units), least identifiable last
+    inflation: np.ndarray            # per parameter: std / std if it alone were estimated
     warnings: list = field(default_factory=list)
     message: str = ""
+
+    def weak_directions(self, ratio: float = 0.05) -> list[dict]:
+        """The directions of the information matrix whose singular value is below ``ratio`` x the
+        largest, least identifiable first: {"singular_value_ratio", "loadings": name -> loading}
+        (loadings of the unit vector in column-normalised parameter units, largest first)."""
+        s = np.asarray(self.singular_values)
+        out = []
+        for k in np.argsort(s):
+            if s.size == 0 or s[k] >= ratio * s.max():
+                break
+            v = self.directions[:, k]
+            order = np.argsort(-np.abs(v))
+            out.append({"singular_value_ratio": float(s[k] / s.max()),
+                        "loadings": {self.names[i]: float(v[i]) for i in order if abs(v[i]) >= 0.1}})
+        return out
 
     def __str__(self):
         lines = [f"{self.method} fit: {self.message}, {self.iterations} iterations, "
                  f"cost {self.cost_initial:.6g} -> {self.cost:.6g}",
-                 f"{'parameter':<16}{'estimate':>14}{'CR std':>12}{'std %':>9}{'start':>14}"]
+                 f"{'parameter':<16}{'estimate':>14}{'std':>12}{'CR std':>12}{'std %':>9}{'start':>14}"]
         for name, e in self.parameters.items():
-            lines.append(f"{name:<16}{e.value:>14.6g}{e.std:>12.4g}{100 * e.relative_std:>9.2f}{e.start:>14.6g}")
+            lines.append(f"{name:<16}{e.value:>14.6g}{e.std:>12.4g}{e.cramer_rao_std:>12.4g}"
+                         f"{100 * e.relative_std:>9.2f}{e.start:>14.6g}")
         lines.append(f"{'channel':<10}{'R':>12}{'RMS':>12}{'Theil':>8}{'Ljung-Box Q':>13}{'p':>10}")
         for j, (name, c) in enumerate(self.channels.items()):
             lines.append(f"{name:<10}{self.R[j, j]:>12.4g}{c.rms:>12.4g}{c.theil:>8.3f}"
@@ -189,6 +208,9 @@ class FitResult:
             lines.append(f"process noise std {name}: {s:.4g}")
         for a, b, r in self.highly_correlated:
             lines.append(f"highly correlated: {a} / {b}: r = {r:+.3f}")
+        for d in self.weak_directions():
+            lines.append(f"weak direction (singular value {d['singular_value_ratio']:.2g} x largest): "
+                         + ", ".join(f"{v:+.2f} {n}" for n, v in d["loadings"].items()))
         lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)
 
@@ -362,6 +384,7 @@ def fit(model, t, u, y, params=None, method="output-error", *, bounds=None, chan
                     finite_difference)
     opts.max_outer_iterations = int(max_noise_updates)
     opts.sample_times = np.concatenate(ts)
+    opts.record_starts = [int(k) for k in np.cumsum([len(tr) for tr in ts])[:-1]]
     w = np.ones(len(model.outputs))
     if weights is not None:
         w = _per_output(model, weights, 1.0)
@@ -429,7 +452,9 @@ def _per_state(model, states, values):
 
 def _result(method, model, names, res, residuals, outputs, noise):
     cr = res.cramer_rao
-    theta, theta0, std = np.asarray(res.theta), np.asarray(res.theta0), np.asarray(cr.std)
+    theta, theta0, cr_std = np.asarray(res.theta), np.asarray(res.theta0), np.asarray(cr.std)
+    corrected = np.asarray(cr.corrected_std)
+    std = corrected if corrected.size else cr_std
     channels = {name: ChannelStats(c.n, c.mean, c.rms, c.theil, np.asarray(c.autocorrelation), c.ljung_box,
                                    c.ljung_box_dof, c.ljung_box_p, c.outside_band)
                 for name, c in zip(model.outputs, res.channels)}
@@ -437,11 +462,14 @@ def _result(method, model, names, res, residuals, outputs, noise):
                     accepted=h.step_accepted, theta=np.asarray(h.theta)) for h in res.history]
     return FitResult(
         method=method, names=names,
-        parameters={n: Estimate(float(v), float(s), float(s0)) for n, v, s, s0 in zip(names, theta, std, theta0)},
-        correlation=np.asarray(cr.correlation), covariance=np.asarray(cr.covariance),
+        parameters={n: Estimate(float(v), float(s), float(s0), float(c))
+                    for n, v, s, s0, c in zip(names, theta, std, theta0, cr_std)},
+        correlation=np.asarray(cr.correlation),
+        covariance=np.asarray(cr.corrected_covariance if corrected.size else cr.covariance),
         residuals=residuals, model_outputs=outputs, R=np.asarray(res.R), process_noise=noise,
         cost=res.cost, cost_initial=res.cost_initial, converged=res.converged, iterations=res.iterations,
         history=history, channels=channels,
         highly_correlated=[(names[i], names[j], r) for i, j, r in cr.highly_correlated],
         rank_deficient=cr.rank_deficient, unidentifiable=[names[i] for i in cr.unidentifiable],
-        singular_values=np.asarray(cr.singular_values), warnings=list(res.warnings), message=res.message)
+        singular_values=np.asarray(cr.singular_values), directions=np.asarray(cr.directions),
+        inflation=np.asarray(cr.inflation), warnings=list(res.warnings), message=res.message)

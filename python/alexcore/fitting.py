@@ -38,13 +38,16 @@ class FlightFit:
 
     def to_json(self) -> dict:
         r = self.result
-        out = {"parameters": {n: {"value": e.value, "std": e.std, "start": e.start} for n, e in r.parameters.items()},
+        out = {"parameters": {n: {"value": e.value, "std": e.std, "cramer_rao_std": e.cramer_rao_std,
+                                  "start": e.start, "inflation": float(f)}
+                              for (n, e), f in zip(r.parameters.items(), r.inflation)},
                "cost": float(r.cost), "cost_initial": float(r.cost_initial), "converged": bool(r.converged),
                "iterations": int(r.iterations),
                "channels": {c: {"rms": float(s.rms), "theil": float(s.theil), "ljung_box_p": float(s.ljung_box_p),
                                 "R": float(r.R[j, j])} for j, (c, s) in enumerate(r.channels.items())},
                "correlation": {"names": r.names, "matrix": np.asarray(r.correlation).tolist()},
                "highly_correlated": [[a, b, float(c)] for a, b, c in r.highly_correlated],
+               "weak_directions": r.weak_directions(),
                "rank_deficient": bool(r.rank_deficient), "warnings": list(r.warnings),
                "records": self.records,
                "history": [{"iteration": h["iteration"], "cost": float(h["cost"])} for h in r.history]}
@@ -192,6 +195,7 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     opts.parameter_names = fitted
     opts.output_names = channels
     opts.sample_times = np.concatenate([rec.t for rec in recs])
+    opts.record_starts = [int(k) for k in np.cumsum([len(rec.t) for rec in recs])[:-1]]
     opts.max_iterations = int(max_iterations or CONFIG["max_iterations"])
     opts.max_outer_iterations = int(CONFIG["max_noise_updates"])
     opts.tolerance = float(CONFIG["tolerance"])

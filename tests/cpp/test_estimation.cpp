@@ -1,6 +1,8 @@
 // A C++ linear state-space model recovered by output error (serial and with
 // parallel finite differences over clones), over two stacked records, and by
 // filter error with process noise; Cramer-Rao rank handling; chi-square.
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -312,4 +314,39 @@ TEST(OutputError, GaussNewtonDecrementEndsTheRunWithoutMovingTheEstimate) {
   EXPECT_GT(dec.history.front().decrement, 1.0);  // far from the optimum at the start
   for (int i = 0; i < 4; ++i)
     EXPECT_LT(std::abs(dec.theta[i] - plain.theta[i]), 0.3 * plain.cramer_rao.std[i]) << "parameter " << i;
+}
+
+// The corrected Cramer-Rao middle term against SIDPAC's double loop over all sample pairs.
+TEST(Statistics, ColoredInformationEqualsTheDoubleSumOverSamplePairs) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n01;
+  const int N = 60, nc = 2, np = 3;
+  std::vector<MatrixX> G(nc, MatrixX(N, np));
+  MatrixX E(N, nc);
+  for (int c = 0; c < nc; ++c)
+    for (int k = 0; k < N; ++k) {
+      E(k, c) = n01(rng) + (k ? 0.7 * E(k - 1, c) : 0.0);
+      for (int p = 0; p < np; ++p) G[c](k, p) = n01(rng);
+    }
+  E(5, 1) = std::numeric_limits<double>::quiet_NaN();
+  G[1].row(5).setZero();
+  auto r = [&](int a, int b, int m) {  // unbiased E[e_a(k) e_b(k + m)]
+    double s = 0.0;
+    int pairs = 0;
+    for (int k = std::max(0, -m); k < std::min(N, N - m); ++k)
+      if (std::isfinite(E(k, a)) && std::isfinite(E(k + m, b))) {
+        s += E(k, a) * E(k + m, b);
+        ++pairs;
+      }
+    return pairs ? s / pairs : 0.0;
+  };
+  MatrixX expected = MatrixX::Zero(np, np);
+  for (int k = 0; k < N; ++k)
+    for (int l = 0; l < N; ++l)
+      for (int a = 0; a < nc; ++a)
+        for (int b = 0; b < nc; ++b)
+          expected += G[a].row(k).transpose() * r(a, b, l - k) * G[b].row(l);
+  const MatrixX B = colored_information(G, E, {}, 0);
+  EXPECT_LT((B - expected).cwiseAbs().maxCoeff(), 1e-10 * expected.cwiseAbs().maxCoeff());
+  EXPECT_THROW(colored_information(G, E, {N}, 0), ModelError);
 }

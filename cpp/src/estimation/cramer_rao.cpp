@@ -38,6 +38,8 @@ CramerRao cramer_rao(const MatrixX& J, double rank_tolerance, double correlation
     for (int k = cr.rank; k < n; ++k)
       if (std::abs(V(i, k)) > 0.05) in_null[i] = true;
   }
+  cr.directions = V;
+  cr.inflation = covn.diagonal().cwiseMax(0.0).cwiseSqrt();
   cr.std.resize(n);
   for (int i = 0; i < n; ++i) {
     if (in_null[i]) cr.unidentifiable.push_back(i);

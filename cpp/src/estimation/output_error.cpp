@@ -124,6 +124,22 @@ class OutputErrorLikelihood final : public LikelihoodModel {
     throw ModelError(m.str());
   }
 
+  bool colored_information(const VectorX& r, const MatrixX& J, const std::vector<int>& record_starts,
+                           int max_lag, MatrixX& B) const override {
+    // Rows are sqrt(w/R) (y_measured - y) and -sqrt(w/R) dy: one more sqrt(w/R) makes the
+    // latter the R^-1-weighted sensitivities, its inverse the former the residuals.
+    const MatrixX& Ym = data_->Y_measured;
+    std::vector<MatrixX> G(Ym.cols(), MatrixX::Zero(Ym.rows(), J.cols()));
+    MatrixX E = MatrixX::Constant(Ym.rows(), Ym.cols(), std::numeric_limits<double>::quiet_NaN());
+    for (int i = 0; i < n_residuals(); ++i) {
+      const int k = data_->row[i], j = data_->col[i];
+      G[j].row(k) = weight(j) * J.row(i);
+      E(k, j) = r[i] / weight(j);
+    }
+    B = alexcore::colored_information(G, E, record_starts, max_lag);
+    return true;
+  }
+
   const MatrixX& simulated() const { return Y_; }
 
  private:

@@ -378,7 +378,17 @@ EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& t
   result.cramer_rao = cramer_rao(J.topLeftCorner(model.n_information_residuals(), model.n_information_parameters()),
                                  options.rank_tolerance,
                                  options.correlation_threshold);
-  const CramerRao& cr = result.cramer_rao;
+  CramerRao& cr = result.cramer_rao;
+  MatrixX B;
+  const int n_info = model.n_information_residuals();
+  if (model.colored_information(r.head(n_info), J.topLeftCorner(n_info, model.n_information_parameters()),
+                                options.record_starts, options.bound_max_lag, B)) {
+    cr.corrected_covariance = cr.covariance * B * cr.covariance;
+    cr.corrected_std.resize(cr.std.size());
+    for (int i = 0; i < cr.std.size(); ++i)
+      cr.corrected_std[i] = std::isfinite(cr.std[i]) ? std::sqrt(std::max(cr.corrected_covariance(i, i), 0.0))
+                                                     : cr.std[i];
+  }
   if (cr.rank_deficient) {
     std::string names;
     for (int i : cr.unidentifiable) names += (names.empty() ? "" : ", ") + parameter_name(options, i);

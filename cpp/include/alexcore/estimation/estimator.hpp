@@ -45,6 +45,10 @@ struct EstimatorOptions {
   double rank_tolerance = 1e-8;   // singular values of the column-normalised Jacobian
   double correlation_threshold = 0.9;
   int max_lag = 20;               // autocorrelation lags for the whiteness statistics
+  // First measurement row of every record after the first, for the corrected
+  // bounds: residuals of two records are not correlated. Empty: one record.
+  std::vector<int> record_starts;
+  int bound_max_lag = -1;         // residual-correlation lags in the corrected bounds (colored_information)
 };
 
 struct IterationInfo {

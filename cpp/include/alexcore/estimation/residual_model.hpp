@@ -4,6 +4,7 @@
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include "alexcore/spatial.hpp"
 
@@ -40,6 +41,14 @@ class LikelihoodModel : public ResidualModel {
   virtual bool update_noise(const VectorX& theta) = 0;
   // Negative log-likelihood (without the 2*pi constant) = 1/2 |r|^2 + offset.
   virtual double cost_offset() const = 0;
+  // B of colored_information (statistics.hpp) from the information rows of the
+  // residuals r and their Jacobian J at one theta; false when the model's
+  // residuals are white by construction (filter error's innovations).
+  virtual bool colored_information(const VectorX& r, const MatrixX& J, const std::vector<int>& record_starts,
+                                   int max_lag, MatrixX& B) const {
+    (void)r; (void)J; (void)record_starts; (void)max_lag; (void)B;
+    return false;
+  }
 };
 
 }  // namespace alexcore
