@@ -11,7 +11,8 @@ from test_estimation_statespace import START, TRUE, longitudinal_model, manoeuvr
 
 def sidpac_middle(G, E, max_lag=0):
     """sum_k sum_l G_k^T Rvv(l - k) G_l with the unbiased correlation estimate, literally (with
-    max_lag > 0: lags up to it, Bartlett-weighted)."""
+    max_lag > 0: lags up to it, Bartlett-weighted), Rvv diagonal as the likelihood's R (SIDPAC's
+    commented-out variant)."""
     N, nc = E.shape
     ok = (~np.isnan(E)).astype(float)
     e = np.where(ok > 0, E, 0.0)
@@ -22,7 +23,7 @@ def sidpac_middle(G, E, max_lag=0):
             continue
         a, b = (slice(0, N - m), slice(m, N)) if m >= 0 else (slice(-m, N), slice(0, N + m))
         pairs = ok[a].T @ ok[b]
-        r = np.divide(e[a].T @ e[b], pairs, out=np.zeros((nc, nc)), where=pairs > 0)
+        r = np.diag(np.diag(np.divide(e[a].T @ e[b], pairs, out=np.zeros((nc, nc)), where=pairs > 0)))
         weight = 1.0 - abs(m) / (max_lag + 1) if max_lag else 1.0
         B += weight * np.einsum("kap,ab,kbq->pq", Gk[a], r, Gk[b])
     return B
@@ -33,7 +34,7 @@ def random_problem(N=240, seed=1):
     G = [rng.standard_normal((N, 4)) for _ in range(3)]
     E = rng.standard_normal((N, 3))
     E[:, 1] = np.convolve(E[:, 1], np.ones(5) / 5, mode="same")   # coloured, and correlated with nothing
-    E[:, 2] += 0.5 * E[:, 0]                                       # a cross-correlation between channels
+    E[:, 2] += 0.5 * E[:, 0]                                       # a cross-correlation, not used
     E[7, 2] = E[100:110, 0] = np.nan
     for c, g in enumerate(G):
         g[np.isnan(E[:, c])] = 0.0

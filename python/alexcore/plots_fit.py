@@ -39,3 +39,23 @@ def plot_fit(fit, path, record: int = 0):
     fig.tight_layout()
     fig.savefig(path, dpi=110, format="png")
     plt.close(fig)
+
+
+def plot_structure_check(check, path, threshold: float):
+    """Per step, the likelihood ratio of each freed candidate against the significance threshold."""
+    n = max(len(check.steps), 1)
+    rows = max((len(r) for r in check.steps), default=1)
+    fig, axes = plt.subplots(1, n, figsize=(4.5 * n, 0.3 * rows + 1.8), squeeze=False)
+    for k, (ax, ranking) in enumerate(zip(axes[0], check.steps), 1):
+        cands = ranking[::-1]
+        ax.barh([c["name"] for c in cands], [max(c["likelihood_ratio"], 1e-2) for c in cands],
+                color=["C3" if c["significant"] else "C0" for c in cands])
+        ax.axvline(threshold, color="k", ls="--", lw=0.8, label=f"significance ({threshold:g})")
+        ax.set_xscale("log")
+        ax.set_xlabel("likelihood ratio")
+        ax.set_title(f"step {k}: beside " + (", ".join(check.selected[:k - 1]) or "the fitted parameters"),
+                     fontsize=9)
+    axes[0, 0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, format="png", dpi=90)
+    plt.close(fig)

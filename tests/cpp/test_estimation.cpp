@@ -343,9 +343,8 @@ TEST(Statistics, ColoredInformationEqualsTheDoubleSumOverSamplePairs) {
   MatrixX expected = MatrixX::Zero(np, np);
   for (int k = 0; k < N; ++k)
     for (int l = 0; l < N; ++l)
-      for (int a = 0; a < nc; ++a)
-        for (int b = 0; b < nc; ++b)
-          expected += G[a].row(k).transpose() * r(a, b, l - k) * G[b].row(l);
+      for (int a = 0; a < nc; ++a)  // Rvv diagonal, as the likelihood's R
+        expected += G[a].row(k).transpose() * r(a, a, l - k) * G[a].row(l);
   const MatrixX B = colored_information(G, E, {}, 0);
   EXPECT_LT((B - expected).cwiseAbs().maxCoeff(), 1e-10 * expected.cwiseAbs().maxCoeff());
   EXPECT_THROW(colored_information(G, E, {N}, 0), ModelError);

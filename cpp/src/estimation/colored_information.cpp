@@ -30,66 +30,57 @@ void add_record(const std::vector<MatrixX>& G, const MatrixX& E, const std::vect
     fft.fwd(X, x);
     return X;
   };
-  std::vector<Spectrum> e_hat(nc), mask_hat(nc);
+  // Unbiased autocorrelations r_a(m) = E[e_a(k) e_a(k + m)], m = 0 .. L-1 (even in m).
+  std::vector<std::vector<double>> r(nc, std::vector<double>(L, 0.0));
+  Spectrum power(n), sums, counts;
   for (int a = 0; a < nc; ++a) {
     const int c = used[a];
-    e_hat[a] = transform([&](int k) { const double e = E(first + k, c); return std::isfinite(e) ? e : 0.0; });
-    mask_hat[a] = transform([&](int k) { return std::isfinite(E(first + k, c)) ? 1.0 : 0.0; });
-  }
-  // Unbiased correlations r_ab(m) = E[e_a(k) e_b(k + m)], circularly at index m mod n.
-  std::vector<std::vector<double>> r(nc * nc, std::vector<double>(n, 0.0));
-  Spectrum product(n), sums, counts;
-  for (int a = 0; a < nc; ++a)
-    for (int b = 0; b < nc; ++b) {
-      for (int f = 0; f < n; ++f) product[f] = std::conj(e_hat[a][f]) * e_hat[b][f];
-      fft.inv(sums, product);
-      for (int f = 0; f < n; ++f) product[f] = std::conj(mask_hat[a][f]) * mask_hat[b][f];
-      fft.inv(counts, product);
-      for (int m = -(L - 1); m < L; ++m) {
-        const int i = m >= 0 ? m : n + m;
-        const double pairs = std::round(counts[i].real());
-        if (pairs >= 1.0) r[a * nc + b][i] = sums[i].real() / pairs;
-      }
+    const Spectrum e_hat = transform([&](int k) { const double e = E(first + k, c); return std::isfinite(e) ? e : 0.0; });
+    const Spectrum mask_hat = transform([&](int k) { return std::isfinite(E(first + k, c)) ? 1.0 : 0.0; });
+    for (int f = 0; f < n; ++f) power[f] = std::norm(e_hat[f]);
+    fft.inv(sums, power);
+    for (int f = 0; f < n; ++f) power[f] = std::norm(mask_hat[f]);
+    fft.inv(counts, power);
+    for (int m = 0; m < L; ++m) {
+      const double pairs = std::round(counts[m].real());
+      if (pairs >= 1.0) r[a][m] = sums[m].real() / pairs;
     }
+  }
   int lags = L - 1;
   if (max_lag > 0) lags = std::min(max_lag, L - 1);
   if (max_lag < 0) {
     // Twice the longest decorrelation lag of the channels' autocorrelations, at most a tenth of the record.
     int longest = 1;
     for (int a = 0; a < nc; ++a) {
-      const std::vector<double>& raa = r[a * nc + a];
       int m = 1;
-      while (m < L - 1 && raa[0] > 0.0 && std::abs(raa[m]) >= kDecorrelated * raa[0]) ++m;
+      while (m < L - 1 && r[a][0] > 0.0 && std::abs(r[a][m]) >= kDecorrelated * r[a][0]) ++m;
       longest = std::max(longest, m);
     }
     lags = std::max(1, std::min(2 * longest, L / 10));
   }
-  // R_hat[a * nc + b](f): the DFT of r_ab over |m| <= lags; Bartlett weights when truncated.
-  std::vector<Spectrum> R_hat(nc * nc);
+  // Per channel, B += 1/n sum_f S_a(f) Re[G_hat_a(f)^T conj(G_hat_a(f))] (Parseval), S_a the
+  // (real) DFT of the even, lag-weighted r_a; over f = 0 .. n/2, the upper half being conjugate.
+  const int nh = n / 2 + 1;
   Spectrum w(n);
-  for (int ab = 0; ab < nc * nc; ++ab) {
+  MatrixX Xr(nh, np), Xi(nh, np);
+  VectorX c(nh);
+  for (int a = 0; a < nc; ++a) {
     std::fill(w.begin(), w.end(), Complex(0.0));
-    for (int m = -lags; m <= lags; ++m) {
-      const int i = m >= 0 ? m : n + m;
-      w[i] = r[ab][i] * (max_lag == 0 ? 1.0 : 1.0 - std::abs(m) / (lags + 1.0));
+    for (int m = -lags; m <= lags; ++m)
+      w[m >= 0 ? m : n + m] = r[a][std::abs(m)] * (max_lag == 0 ? 1.0 : 1.0 - std::abs(m) / (lags + 1.0));
+    Spectrum S;
+    fft.fwd(S, w);
+    for (int f = 0; f < nh; ++f) c[f] = S[f].real() * ((f == 0 || 2 * f == n) ? 1.0 : 2.0) / n;
+    for (int p = 0; p < np; ++p) {
+      const Spectrum g = transform([&](int k) { return G[used[a]](first + k, p); });
+      for (int f = 0; f < nh; ++f) {
+        Xr(f, p) = g[f].real();
+        Xi(f, p) = g[f].imag();
+      }
     }
-    fft.fwd(R_hat[ab], w);
+    B.noalias() += Xr.transpose() * c.asDiagonal() * Xr;
+    B.noalias() += Xi.transpose() * c.asDiagonal() * Xi;
   }
-  std::vector<Spectrum> G_hat(nc * np);
-  for (int a = 0; a < nc; ++a)
-    for (int p = 0; p < np; ++p) G_hat[a * np + p] = transform([&](int k) { return G[used[a]](first + k, p); });
-  // B += 1/n sum_f Re[G_hat(f)^T R_hat(f) conj(G_hat(f))] (Parseval).
-  Eigen::MatrixXcd Gf(nc, np), Rf(nc, nc), T(nc, np);
-  MatrixX sum = MatrixX::Zero(np, np);
-  for (int f = 0; f < n; ++f) {
-    for (int a = 0; a < nc; ++a) {
-      for (int p = 0; p < np; ++p) Gf(a, p) = G_hat[a * np + p][f];
-      for (int b = 0; b < nc; ++b) Rf(a, b) = R_hat[a * nc + b][f];
-    }
-    T.noalias() = Rf * Gf.conjugate();
-    sum.noalias() += (Gf.transpose() * T).real();
-  }
-  B += (sum + sum.transpose()) / (2.0 * n);
 }
 }  // namespace
 

@@ -16,6 +16,10 @@ def add_parser(sub):
     p.add_argument("--holdout", nargs="+", default=[], help="records to validate the fitted model on")
     p.add_argument("--workers", type=worker_count, metavar="N",
                    help="threads for the Jacobian (default: one per core this process may use)")
+    p.add_argument("--structure-check", action="store_true",
+                   help="also free each parameter of data/fitting.toml [structure_check] one at a time, "
+                        "rank them by likelihood ratio and keep the significant ones (stepwise): writes "
+                        "structure.json and structure.png; fit.json is then the fit with them freed")
     p.add_argument("--out", required=True, help="output directory: fit.json and fit.png")
     p.set_defaults(func=run)
 
@@ -27,6 +31,11 @@ def run(args):
     out = prepare_output(args.out, directory=True)
     params = [s for s in args.params.split(",") if s]
     channels = args.channels.split(",") if args.channels is not None else None
+    if args.structure_check:
+        if args.holdout:
+            raise SystemExit("alexcore fit: --structure-check fits the records alone; give the hold-out records "
+                             "to a separate fit (without --holdout here)")
+        return _structure(args, out, params, channels)
     fit = fit_records(args.records, params=params, channels=channels, effects=args.effects, holdout=args.holdout,
                       n_threads=args.workers)
     print(fit.result)
@@ -37,3 +46,22 @@ def run(args):
         js.write_text(json.dumps(fit.to_json(), indent=1))
         plot_fit(fit, png)
     print(f"wrote {out / 'fit.json'} and {out / 'fit.png'}", file=sys.stderr)
+
+
+def _structure(args, out, params, channels):
+    from ..atomic import atomic_outputs
+    from ..plots_fit import plot_fit, plot_structure_check
+    from ..structure_check import SETTINGS, check_structure
+    check = check_structure(args.records, params=params, channels=channels, effects=args.effects,
+                            n_threads=args.workers)
+    print(check.base.result)
+    print(check)
+    if check.selected:
+        print(f"with {', '.join(check.selected)} freed:")
+        print(check.final.result)
+    with atomic_outputs(out / "fit.json", out / "fit.png", out / "structure.json", out / "structure.png") as temps:
+        temps[0].write_text(json.dumps(check.final.to_json(), indent=1))
+        plot_fit(check.final, temps[1])
+        temps[2].write_text(json.dumps(check.to_json(), indent=1))
+        plot_structure_check(check, temps[3], SETTINGS["likelihood_ratio_threshold"])
+    print(f"wrote fit.json, fit.png, structure.json and structure.png in {out}", file=sys.stderr)

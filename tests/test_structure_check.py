@@ -1,0 +1,32 @@
+"""The model-structure check: on a record flown with a control-line pretension that the model
+does not have, freeing F0_ctrl is significant, recovers the pretension, and moves the lateral
+estimates back; a parameter that carries no misfit is not significant, alone or after F0_ctrl
+has joined the fit (stepwise)."""
+import json
+
+from alexcore.flightsim import simulate_record
+from alexcore.structure_check import SETTINGS, check_structure
+
+
+def test_the_parameter_that_differs_absorbs_the_misfit(tmp_path):
+    record, truth = simulate_record("A", seed=3, params={"F0_ctrl": 12.0}, progress=None)
+    check = check_structure([record], candidates=["F0_ctrl", "damp_canopy_hinge"], progress=False)
+    by_name = {c["name"]: c for c in check.candidates}
+    f0, other = by_name["F0_ctrl"], by_name["damp_canopy_hinge"]
+    assert check.candidates[0]["name"] == "F0_ctrl"
+    assert f0["significant"] and f0["likelihood_ratio"] > 10 * SETTINGS["likelihood_ratio_threshold"]
+    assert abs(f0["value"] - 12.0) < 3 * f0["std"], f0
+    assert f0["nominal"] == 15.0
+    assert not other["significant"], other
+    # With F0 freed the lateral estimates lie nearer the truth than without.
+    lateral = list(check.base.parameters)
+    base_error = sum(((check.base.result.parameters[n].value - truth["parameters"][n])
+                      / check.base.result.parameters[n].std) ** 2 for n in lateral)
+    freed_error = sum(((f0["fitted"][n] - truth["parameters"][n]) / check.base.result.parameters[n].std) ** 2
+                      for n in lateral)
+    assert freed_error < 0.5 * base_error
+    # Stepwise: F0_ctrl joins, then the other candidate is freed beside it and is not significant.
+    assert check.selected == ["F0_ctrl"] and len(check.steps) == 2
+    assert check.steps[1][0]["name"] == "damp_canopy_hinge" and not check.steps[1][0]["significant"]
+    assert "F0_ctrl" in check.final.parameters
+    assert "F0_ctrl" in str(check) and json.loads(json.dumps(check.to_json()))["selected"] == ["F0_ctrl"]
