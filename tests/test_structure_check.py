@@ -30,3 +30,11 @@ def test_the_parameter_that_differs_absorbs_the_misfit(tmp_path):
     assert check.steps[1][0]["name"] == "damp_canopy_hinge" and not check.steps[1][0]["significant"]
     assert "F0_ctrl" in check.final.parameters
     assert "F0_ctrl" in str(check) and json.loads(json.dumps(check.to_json()))["selected"] == ["F0_ctrl"]
+
+
+def test_settings_name_known_parameters():
+    from alexcore.flight import Flight
+    known = set(Flight.build().parameters)
+    assert set(SETTINGS["candidates"]) <= known
+    assert set(SETTINGS["nonnegative"]) <= set(SETTINGS["candidates"])
+    assert SETTINGS["max_steps"] >= 1 and SETTINGS["likelihood_ratio_threshold"] > 0

@@ -56,8 +56,9 @@ def _free_each(recs, fitted, base, names, nominal, channels, effects, n_threads,
     """Each candidate freed beside `fitted`, from the base fit's values: (ranking, fits by name)."""
     ranking, fits = [], {}
     for k, name in enumerate(names, 1):
+        bounds = {name: (0.0, None)} if name in SETTINGS["nonnegative"] else None   # no negative damping
         fit = fit_records(recs, params=fitted + [name], channels=channels, effects=effects, progress=False,
-                          start=dict(base.fitted_values), n_threads=n_threads)
+                          start=dict(base.fitted_values), bounds=bounds, n_threads=n_threads)
         ps, bs = fit.result.parameters, base.result.parameters
         shift = np.array([(ps[n].value - bs[n].value) / bs[n].std for n in fitted])
         lr = 2.0 * (base.result.cost - fit.result.cost)
