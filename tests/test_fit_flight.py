@@ -43,6 +43,24 @@ def test_fit_command_writes_fit_json_with_holdout(simulated, tmp_path):
     assert (tmp_path / "fit.png").stat().st_size > 10_000
 
 
+def test_fit_command_structure_check_frees_the_parameter_that_differs(simulated, tmp_path, capsys):
+    """Only Cnda fitted on a record flown with Cnr off its nominal value: the check frees Cnr
+    (significant) and not CDds, and fit.json is the fit with Cnr freed."""
+    from alexcore.cli import main
+    stem, truth = simulated
+    assert main(["fit", str(stem), "--params", "Cnda", "--structure-check", "--candidates", "Cnr,CDds",
+                 "--out", str(tmp_path / "s")]) == 0
+    js = json.loads((tmp_path / "s" / "structure.json").read_text())
+    assert js["selected"] == ["Cnr"] and [c["name"] for c in js["steps"][0]] == ["Cnr", "CDds"]
+    assert not js["steps"][1][0]["significant"]
+    fit = json.loads((tmp_path / "s" / "fit.json").read_text())["parameters"]
+    assert set(fit) == {"Cnda", "Cnr"} and abs(fit["Cnr"]["value"] - truth["Cnr"]) < 3 * fit["Cnr"]["std"]
+    assert (tmp_path / "s" / "structure.png").stat().st_size > 5_000
+    assert main(["fit", str(stem), "--params", "Cnda", "--structure-check", "--candidates", "Cn_nope",
+                 "--out", str(tmp_path / "t")]) == 2
+    assert "'Cn_nope'" in capsys.readouterr().err and not (tmp_path / "t" / "structure.json").exists()
+
+
 def test_fit_errors_name_the_problem(simulated, tmp_path):
     stem, _ = simulated
     with pytest.raises(ValueError, match="unknown parameter 'Cn_nope'"):

@@ -82,14 +82,17 @@ def check_structure(records, params="lateral", candidates=None, channels=None, e
     list, less the fitted ones) beside them, from the fit's values, and rank the candidates by
     the likelihood ratio 2 (L_without - L_with). Stepwise: the most significant candidate joins
     the fitted set and the others are freed again, until none is significant or max_steps."""
+    from .flight import Flight
     say = (lambda m: print(m, file=sys.stderr, flush=True)) if progress else (lambda m: None)
+    nominal = dict(Flight.build(effects=[]).parameters)
+    unknown = [c for c in (candidates or []) if c not in nominal]
+    if unknown:
+        raise ValueError(f"structure-check candidate(s) {', '.join(map(repr, unknown))} are not model parameters")
     recs = _records(records)
     base = fit_records(recs, params=params, channels=channels, effects=effects, progress=False, n_threads=n_threads)
     fitted = list(base.parameters)
     names = [c for c in (candidates or SETTINGS["candidates"]) if c not in fitted]
     say(f"[structure] base fit of {len(fitted)} parameters: cost {base.result.cost:.6g}")
-    from .flight import Flight
-    nominal = dict(Flight.build(effects=[]).parameters)
     check = StructureCheck(base)
     current = base
     for step in range(1, int(max_steps or SETTINGS["max_steps"]) + 1):

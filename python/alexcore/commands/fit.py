@@ -20,6 +20,8 @@ def add_parser(sub):
                    help="also free each parameter of data/fitting.toml [structure_check] one at a time, "
                         "rank them by likelihood ratio and keep the significant ones (stepwise): writes "
                         "structure.json and structure.png; fit.json is then the fit with them freed")
+    p.add_argument("--candidates", help="with --structure-check: comma-separated parameters to free "
+                                        "(default: data/fitting.toml [structure_check])")
     p.add_argument("--out", required=True, help="output directory: fit.json and fit.png")
     p.set_defaults(func=run)
 
@@ -31,6 +33,8 @@ def run(args):
     out = prepare_output(args.out, directory=True)
     params = [s for s in args.params.split(",") if s]
     channels = args.channels.split(",") if args.channels is not None else None
+    if args.candidates and not args.structure_check:
+        raise SystemExit("alexcore fit: --candidates is an option of --structure-check")
     if args.structure_check:
         if args.holdout:
             raise SystemExit("alexcore fit: --structure-check fits the records alone; give the hold-out records "
@@ -52,8 +56,9 @@ def _structure(args, out, params, channels):
     from ..atomic import atomic_outputs
     from ..plots_fit import plot_fit, plot_structure_check
     from ..structure_check import SETTINGS, check_structure
+    candidates = [c for c in args.candidates.split(",") if c] if args.candidates else None
     check = check_structure(args.records, params=params, channels=channels, effects=args.effects,
-                            n_threads=args.workers)
+                            candidates=candidates, n_threads=args.workers)
     print(check.base.result)
     print(check)
     if check.selected:
