@@ -38,3 +38,17 @@ def test_settings_name_known_parameters():
     assert set(SETTINGS["candidates"]) <= known
     assert set(SETTINGS["nonnegative"]) <= set(SETTINGS["candidates"])
     assert SETTINGS["max_steps"] >= 1 and SETTINGS["likelihood_ratio_threshold"] > 0
+
+
+def test_independent_nominal_record_is_recovered_once_the_structure_parameters_are_freed(shared):
+    """The guard of docs/estimation.md: on the independent nominal record, the 13 lateral
+    estimates lie 3-17 std from its truth when fitted alone; with the three parameters that the
+    structure check selects there (F0_ctrl, stiff_riser_x, CdS_load) freed beside them, every one
+    lies within 3 std."""
+    from alexcore.fitting import fit_records
+    base = shared / "flight-data" / "dev" / "dev_nominal_train"
+    truth = json.loads(base.with_suffix(".truth.json").read_text())
+    lateral = truth["derived"]["lateral_parameters"]
+    fit = fit_records([base], params=lateral + ["F0_ctrl", "stiff_riser_x", "CdS_load"], progress=False)
+    z = {n: (fit.result.parameters[n].value - truth["parameters"][n]) / fit.result.parameters[n].std for n in lateral}
+    assert all(abs(v) < 3.0 for v in z.values()), z
