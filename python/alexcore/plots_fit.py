@@ -59,3 +59,27 @@ def plot_structure_check(check, path, threshold: float):
     fig.tight_layout()
     fig.savefig(path, format="png", dpi=90)
     plt.close(fig)
+
+
+def plot_design(card, info, reference, reference_name: str, path):
+    """A designed card's strokes, and its predicted relative std against the reference card's."""
+    t = np.linspace(0.0, card.duration_s, int(card.duration_s * 50) + 1)
+    dl, dr = card.inputs(t)
+    fig, (a, b) = plt.subplots(2, 1, figsize=(10, 6.5))
+    a.plot(t, dl, label="delta_l")
+    a.plot(t, dr, label="delta_r")
+    a.set_xlabel("t [s]")
+    a.set_ylabel("stroke [m]")
+    a.set_title(f"card '{card.name}': {card.about}", fontsize=9)
+    a.legend(fontsize=8)
+    ours, theirs = info.relative_std(), reference.relative_std()
+    x = np.arange(len(info.names))
+    b.bar(x - 0.2, [theirs[n] for n in info.names], 0.4, label=f"card {reference_name}")
+    b.bar(x + 0.2, [ours[n] for n in info.names], 0.4, label=card.name)
+    b.set_xticks(x, info.names, rotation=45, fontsize=8)
+    b.set_yscale("log")
+    b.set_ylabel("predicted CR std / |value|")
+    b.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, format="png", dpi=90)
+    plt.close(fig)
