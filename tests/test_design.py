@@ -43,3 +43,9 @@ def test_design_command_writes_a_card_richer_than_the_reference(tmp_path, capsys
 def test_too_short_a_card_is_refused():
     with pytest.raises(ValueError, match="no room"):
         design.design_card("lateral", duration=6.0, progress=False)
+
+
+def test_card_files_keep_any_name():
+    import tomllib
+    for name in ['a"b', "c\\d", "e\x00f\n", "Kurvenflug ü"]:
+        assert tomllib.loads("x = " + design._value(name))["x"] == name

@@ -114,7 +114,8 @@ def design_card(params="lateral", duration: float = 120.0, channels=None, name: 
         say(f"[design] block {len(chosen)}: {block['kind']} {block['params']} (log det {value:.2f}, "
             f"{used:.1f} of {duration:.0f} s)")
     if not chosen:
-        raise ValueError(f"a {duration} s card has no room for any design block after {SETTINGS['lead_trim_s']} s of trim")
+        raise ValueError(f"--duration {duration:g}: a card this short has no room for any design block after "
+                         f"{SETTINGS['lead_trim_s']:g} s of trim")
     about = "D-optimal (greedy) for " + (params if isinstance(params, str) else ", ".join(params))
     card = _card(name, duration, chosen, about)
     return card, chosen, card_information(card, params, channels)
@@ -126,8 +127,9 @@ def reference_information(duration: float, params="lateral", channels=None) -> I
 
 
 def _value(v) -> str:
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, str):   # a TOML basic string: backslash, quote and control characters escaped
+        return '"' + "".join(f"\\u{ord(ch):04x}" if ch in '"\\' or ord(ch) < 0x20 or ord(ch) == 0x7f else ch
+                             for ch in v) + '"'
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_value(x) for x in v) + "]"
     return repr(float(v)) if isinstance(v, float) else str(v)

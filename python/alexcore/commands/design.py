@@ -17,15 +17,11 @@ def add_parser(sub):
 
 
 def run(args):
-    from pathlib import Path
-
     from ..atomic import atomic_outputs, prepare_output
     from ..design import SETTINGS, card_toml, design_card, reference_information
     from ..plots_fit import plot_design
-    out = Path(args.out)
-    png = out.with_suffix(".png")
-    for path in (out, png):
-        prepare_output(path)
+    out = prepare_output(args.out)
+    png = prepare_output(out.with_suffix(".png"))
     params = [s for s in args.params.split(",") if s]
     params = params[0] if len(params) == 1 else params
     channels = args.channels.split(",") if args.channels else None

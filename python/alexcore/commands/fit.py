@@ -34,10 +34,10 @@ def run(args):
     params = [s for s in args.params.split(",") if s]
     channels = args.channels.split(",") if args.channels is not None else None
     if args.candidates and not args.structure_check:
-        raise SystemExit("alexcore fit: --candidates is an option of --structure-check")
+        raise ValueError("--candidates is an option of --structure-check")
     if args.structure_check:
         if args.holdout:
-            raise SystemExit("alexcore fit: --structure-check fits the records alone; give the hold-out records "
+            raise ValueError("--structure-check fits the records alone; give the hold-out records "
                              "to a separate fit (without --holdout here)")
         return _structure(args, out, params, channels)
     fit = fit_records(args.records, params=params, channels=channels, effects=args.effects, holdout=args.holdout,
