@@ -33,11 +33,12 @@ echo "== ctest under ASan + UBSan"
 ASAN_OPTIONS=detect_leaks=1 ctest --test-dir "$BUILD" --output-on-failure
 cmake --build "$BUILD" -j "${JOBS:-2}" --target _core
 
-# CPython is not built with ASan: the runtime must be loaded first, and CPython's own
-# allocations at exit are not leaks to report.
+# CPython is not built with ASan: the runtime must be loaded first, with libstdc++ (else ASan's
+# __cxa_throw interceptor finds no real __cxa_throw: "CHECK failed ... real___cxa_throw" at the
+# first C++ exception), and CPython's own allocations at exit are not leaks to report.
 echo "== pytest under ASan + UBSan"
 subset=(tests/test_multibody_checks.py tests/test_dae.py tests/test_records.py tests/test_sensors.py
         tests/test_estimation_statespace.py tests/test_nonfinite.py tests/test_interrupts.py)
 [ $# -gt 0 ] || set -- "${subset[@]}"
-LD_PRELOAD="$(gcc -print-file-name=libasan.so)" ASAN_OPTIONS=detect_leaks=0 \
+LD_PRELOAD="$(gcc -print-file-name=libasan.so) $(gcc -print-file-name=libstdc++.so)" ASAN_OPTIONS=detect_leaks=0 \
   PYTHONPATH="$BUILD/python:tests" "$PYTHON" -m pytest -q -p no:cacheprovider "$@"
