@@ -13,7 +13,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 BUILD=build/sanitize
 PKG=$BUILD/python/alexcore
-FLAGS="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
+# nonnull-attribute stays recoverable so that scripts/ubsan.supp can silence it in nanobind's header
+# (everything else UBSan finds is fatal).
+FLAGS="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fsanitize-recover=nonnull-attribute -fno-omit-frame-pointer"
 PYTHON=${PYTHON:-python3}
 
 # The module goes into a copy of the package, so that the developer module beside the sources stays.
@@ -26,7 +28,7 @@ cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FL
   -DCMAKE_CXX_FLAGS="$FLAGS" -DCMAKE_EXE_LINKER_FLAGS="$FLAGS" -DCMAKE_MODULE_LINKER_FLAGS="$FLAGS" \
   -DCMAKE_SHARED_LINKER_FLAGS="$FLAGS" -DALEXCORE_TESTS=ON -DALEXCORE_PYTHON=ON \
   -DPython_EXECUTABLE="$(command -v "$PYTHON")" -DALEXCORE_MODULE_DIR="$PWD/$PKG"
-export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:suppressions=$PWD/scripts/ubsan.supp
 # The C++ tests first: their results come before the module is built.
 cmake --build "$BUILD" -j "${JOBS:-2}" --target alexcore_tests
 echo "== ctest under ASan + UBSan"
