@@ -383,8 +383,7 @@ def fit(model, t, u, y, params=None, method="output-error", *, bounds=None, chan
     opts = _options(_core.OutputErrorOptions(), names, model.outputs, bounds, max_iterations, tolerance,
                     finite_difference)
     opts.max_outer_iterations = int(max_noise_updates)
-    opts.sample_times = np.concatenate(ts)
-    opts.record_starts = [int(k) for k in np.cumsum([len(tr) for tr in ts])[:-1]]
+    set_record_layout(opts, ts)
     w = np.ones(len(model.outputs))
     if weights is not None:
         w = _per_output(model, weights, 1.0)
@@ -400,6 +399,14 @@ def fit(model, t, u, y, params=None, method="output-error", *, bounds=None, chan
     residuals = np.split(np.asarray(res.residuals), split) if several else np.asarray(res.residuals)
     outputs = np.split(np.asarray(res.Y_model), split) if several else np.asarray(res.Y_model)
     return _result(method, model, names, res, residuals, outputs, {})
+
+
+def set_record_layout(opts, times) -> None:
+    """The sample times (for messages) and the first row of each record after the first (the
+    corrected bounds do not correlate two records) of records stacked row-wise, one array of
+    times per record."""
+    opts.sample_times = np.concatenate(times)
+    opts.record_starts = [int(k) for k in np.cumsum([len(t) for t in times])[:-1]]
 
 
 def _per_output(model, values, missing):

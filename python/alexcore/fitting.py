@@ -14,7 +14,7 @@ import numpy as np
 
 from . import _core
 from .effects import parse_effects
-from .estimation import FitResult, _result
+from .estimation import FitResult, _result, set_record_layout
 from .flight import MEASUREMENT_EFFECTS, Flight
 from .flightsim import initial_heading
 from .model import DATA_DIR
@@ -194,8 +194,7 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     opts = _core.OutputErrorOptions()
     opts.parameter_names = fitted
     opts.output_names = channels
-    opts.sample_times = np.concatenate([rec.t for rec in recs])
-    opts.record_starts = [int(k) for k in np.cumsum([len(rec.t) for rec in recs])[:-1]]
+    set_record_layout(opts, [rec.t for rec in recs])
     opts.max_iterations = int(max_iterations or CONFIG["max_iterations"])
     opts.max_outer_iterations = int(CONFIG["max_noise_updates"])
     opts.tolerance = float(CONFIG["tolerance"])

@@ -375,14 +375,12 @@ EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& t
     }
     result.warnings.push_back(m.str());
   }
-  result.cramer_rao = cramer_rao(J.topLeftCorner(model.n_information_residuals(), model.n_information_parameters()),
-                                 options.rank_tolerance,
-                                 options.correlation_threshold);
+  const int n_info = model.n_information_residuals();
+  const MatrixX J_info = J.topLeftCorner(n_info, model.n_information_parameters());
+  result.cramer_rao = cramer_rao(J_info, options.rank_tolerance, options.correlation_threshold);
   CramerRao& cr = result.cramer_rao;
   MatrixX B;
-  const int n_info = model.n_information_residuals();
-  if (model.colored_information(r.head(n_info), J.topLeftCorner(n_info, model.n_information_parameters()),
-                                options.record_starts, options.bound_max_lag, B)) {
+  if (model.colored_information(r.head(n_info), J_info, options.record_starts, options.bound_max_lag, B)) {
     cr.corrected_covariance = cr.covariance * B * cr.covariance;
     cr.corrected_std.resize(cr.std.size());
     for (int i = 0; i < cr.std.size(); ++i)
