@@ -45,8 +45,8 @@ CramerRao cramer_rao(const MatrixX& J, double rank_tolerance, double correlation
 //   B = sum_k sum_l G_k^T Rvv(l - k) G_l  within each record,
 // G_k (channels x parameters) the sensitivities of sample k weighted by R^-1,
 // Rvv(m) = diag_a of the unbiased estimate of E[e_a(k) e_a(k + m)]: diagonal, as
-// the likelihood's R (SIDPAC keeps the cross-correlations; their nc^2 spectra
-// cost seconds per fit with the diagnosis' 20 channels).
+// the likelihood's R (SIDPAC keeps the cross-correlations, whose nc^2 spectra
+// dominate the cost with many channels; docs/estimation.md).
 // With white residuals of variance R, B = M (the plain bounds).
 // G: one matrix per channel, samples x parameters, zero where the sample is missing;
 // E: samples x channels, NaN = missing; record_starts: first row of every record
