@@ -1,4 +1,5 @@
-// RNEA, CRBA, ABA, nonlinear effects and forward kinematics on a model read from a file.
+// RNEA, CRBA, ABA, nonlinear effects, forward kinematics and the RNEA and ABA
+// derivatives on a model read from a file.
 //
 //   bench_multibody [benchmark flags] MODEL_FILE [STATE_FILE]
 //
@@ -89,11 +90,23 @@ void BM_forward_kinematics(benchmark::State& st) {
     benchmark::DoNotOptimize(d.a.back().data());
   });
 }
+void BM_rnea_derivatives(benchmark::State& st) {
+  const Setup& s = *g_setup;
+  Data d(s.model);
+  run(st, [&] { rnea_derivatives(s.model, d, s.q, s.v, s.a); benchmark::DoNotOptimize(d.dtau_dq.data()); });
+}
+void BM_aba_derivatives(benchmark::State& st) {
+  const Setup& s = *g_setup;
+  Data d(s.model);
+  run(st, [&] { aba_derivatives(s.model, d, s.q, s.v, s.a); benchmark::DoNotOptimize(d.ddq_dq.data()); });
+}
 BENCHMARK(BM_rnea);
 BENCHMARK(BM_crba);
 BENCHMARK(BM_aba);
 BENCHMARK(BM_nonlinear_effects);
 BENCHMARK(BM_forward_kinematics);
+BENCHMARK(BM_rnea_derivatives);
+BENCHMARK(BM_aba_derivatives);
 }  // namespace
 
 int main(int argc, char** argv) {

@@ -1,11 +1,14 @@
-"""RNEA, CRBA, ABA and forward kinematics: alexcore against Pinocchio on the ALEX tree.
+"""RNEA, CRBA, ABA, forward kinematics and the RNEA and ABA derivatives: alexcore against
+Pinocchio on the ALEX tree.
 
     bash scripts/bench.sh
     PYTHONPATH=python python3 bench/bench_multibody.py
 
-Writes the ALEX model (alexcore's text format, Model.save), its MJCF export,
-Pinocchio's model built from that MJCF (Pinocchio's own text format) and one
-random state (q, v, a) to --out, then times, in this one run:
+Writes the ALEX model (alexcore's text format, Model.save), Pinocchio's model of the same tree
+(Pinocchio's own text format; built with its API, each universal joint as two revolute joints
+through a massless body, tests/trees.py: Pinocchio's composite joint, which its MJCF reader makes,
+is slower and its derivatives are not exact) and one random state (q, v, a) to --out, then times,
+in this one run:
 
 1. Python level: N calls in a Python loop of alexcore's and Pinocchio's
    bindings on the same model and state, interleaved, best of R repeats.
@@ -19,7 +22,9 @@ random state (q, v, a) to --out, then times, in this one run:
    (that ratio favours alexcore by Pinocchio's binding overhead).
 
 Prints one line per algorithm with the ratios alexcore / Pinocchio; the
-target is RNEA <= 1.5.
+targets (issue 15) are RNEA derivatives <= 1.2 and RNEA, CRBA, ABA <= 1.0 in C++.
+Both sides are built for the default x86-64 target: the pip package's Pinocchio
+library is prebuilt so, and -march=native on one side only would compare compilers.
 """
 from __future__ import annotations
 
@@ -36,6 +41,9 @@ import pinocchio as pin
 
 import alexcore as ac
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from trees import pinocchio_chain  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -47,7 +55,18 @@ def python_calls(model, data, pm, pd, q, v, a):
         ("aba", lambda: ac.aba(model, data, q, v, a), lambda: pin.aba(pm, pd, q, v, a)),
         ("forward_kinematics", lambda: ac.forward_kinematics(model, data, q, v, a),
          lambda: pin.forwardKinematics(pm, pd, q, v, a)),
+        ("rnea_derivatives", lambda: ac.rnea_derivatives(model, data, q, v, a),
+         lambda: pin.computeRNEADerivatives(pm, pd, q, v, a)),
+        ("aba_derivatives", lambda: ac.aba_derivatives(model, data, q, v, a),
+         lambda: pin.computeABADerivatives(pm, pd, q, v, a)),
     ]
+
+
+def comparable(result) -> list:
+    """A result as a list of arrays; mass matrices and their inverse (Pinocchio fills the upper
+    triangle only) and tuples of derivatives are compared on the upper triangle and whole."""
+    arrays = list(result) if isinstance(result, tuple) else [result]
+    return [np.triu(x) if np.ndim(x) == 2 and k == len(arrays) - 1 else np.asarray(x) for k, x in enumerate(arrays)]
 
 
 def best_time(f, number, repeats) -> float:
@@ -85,12 +104,10 @@ def main(argv=None) -> int:
     out = args.out or Path(tempfile.mkdtemp(prefix="alexcore-bench-"))
     out.mkdir(parents=True, exist_ok=True)
     model = ac.alex_model()
-    model_file, mjcf_file, state_file = out / "alex.model", out / "alex.xml", out / "alex.state"
+    model_file, state_file = out / "alex.model", out / "alex.state"
     pin_file = out / "alex.pinocchio.txt"
     model.save(model_file)
-    model.to_mjcf(mjcf_file)
-    pm = pin.buildModelFromMJCF(str(mjcf_file))
-    pm.gravity.linear[:] = model.gravity
+    pm = pinocchio_chain(model)
     pm.saveToText(str(pin_file))
     rng = np.random.default_rng(args.seed)
     q = ac.integrate(model, ac.neutral(model), rng.standard_normal(model.nv))
@@ -102,9 +119,8 @@ def main(argv=None) -> int:
     py = {}
     for name, f_ac, f_pin in python_calls(model, data, pm, pd, q, v, a):
         r_ac, r_pin = f_ac(), f_pin()
-        if r_ac is not None:   # the same computation on both sides (Pinocchio's crba fills the upper triangle)
-            r_pin = np.triu(r_pin) + np.triu(r_pin, 1).T if name == "crba" else r_pin
-            if not np.allclose(r_ac, r_pin, rtol=1e-9, atol=1e-9):
+        if r_ac is not None:   # the same computation on both sides
+            if not all(np.allclose(x, y, rtol=1e-8, atol=1e-8) for x, y in zip(*map(comparable, (r_ac, r_pin)))):
                 raise SystemExit(f"{name}: alexcore and Pinocchio disagree; not timing different things")
         t_ac, t_pin = [], []
         for _ in range(args.repeats):   # interleaved, so that load changes hit both alike

@@ -27,6 +27,24 @@ std::vector<Force> forces_from_rows(const Model& model, const MatrixX& rows) {
   for (int i = 0; i < model.nbodies(); ++i) f[i] = rows.row(i).transpose();
   return f;
 }
+// fext from Python, None or rows as above, alive for the call.
+struct OptionalForces {
+  std::vector<Force> rows;
+  bool given = false;
+  const std::vector<Force>* get() const { return given ? &rows : nullptr; }
+};
+OptionalForces optional_forces(const Model& model, const nb::object& fext) {
+  if (fext.is_none()) return {};
+  return {forces_from_rows(model, nb::cast<MatrixX>(fext)), true};
+}
+// The arguments of the dynamics functions: data, q, v and an acceleration or torque named `what`.
+void check_state(const Model& mo, const Data& d, const VectorX& q, const VectorX& v, const VectorX& x,
+                 const char* what) {
+  check_data(mo, d);
+  check_configuration(mo, q);
+  check_velocity(mo, v);
+  check_velocity(mo, x, what);
+}
 void check_body(int nbodies, int body) {
   if (body < 0 || body >= nbodies)
     throw ModelError("body index " + std::to_string(body) + " out of range (the model has " +
@@ -160,13 +178,8 @@ void bind_multibody(nb::module_& m) {
   }, "model"_a, "data"_a, "body"_a, "point"_a);
 
   m.def("rnea", [](const Model& mo, Data& d, const VectorX& q, const VectorX& v, const VectorX& a, nb::object fext) {
-    check_data(mo, d);
-    check_configuration(mo, q);
-    check_velocity(mo, v);
-    check_velocity(mo, a, "a");
-    if (fext.is_none()) return bindings::numpy_vector(rnea(mo, d, q, v, a));
-    const std::vector<Force> f = forces_from_rows(mo, nb::cast<MatrixX>(fext));
-    return bindings::numpy_vector(rnea(mo, d, q, v, a, &f));
+    check_state(mo, d, q, v, a, "a");
+    return bindings::numpy_vector(rnea(mo, d, q, v, a, optional_forces(mo, fext).get()));
   }, "model"_a, "data"_a, "q"_a, "v"_a, "a"_a, "fext"_a = nb::none(),
      "Inverse dynamics: tau = M(q) a + h(q, v) - sum_i J_i^T fext_i.");
   m.def("nonlinear_effects", [](const Model& mo, Data& d, const VectorX& q, const VectorX& v) {
@@ -181,14 +194,26 @@ void bind_multibody(nb::module_& m) {
     return bindings::numpy_matrix(crba(mo, d, q));
   }, "model"_a, "data"_a, "q"_a, "Joint-space mass matrix M(q) (symmetric, both triangles).");
   m.def("aba", [](const Model& mo, Data& d, const VectorX& q, const VectorX& v, const VectorX& tau, nb::object fext) {
-    check_data(mo, d);
-    check_configuration(mo, q);
-    check_velocity(mo, v);
-    check_velocity(mo, tau, "tau");
-    if (fext.is_none()) return bindings::numpy_vector(aba(mo, d, q, v, tau));
-    const std::vector<Force> f = forces_from_rows(mo, nb::cast<MatrixX>(fext));
-    return bindings::numpy_vector(aba(mo, d, q, v, tau, &f));
+    check_state(mo, d, q, v, tau, "tau");
+    return bindings::numpy_vector(aba(mo, d, q, v, tau, optional_forces(mo, fext).get()));
   }, "model"_a, "data"_a, "q"_a, "v"_a, "tau"_a, "fext"_a = nb::none(), "Forward dynamics (articulated-body algorithm).");
+  m.def("rnea_derivatives", [](const Model& mo, Data& d, const VectorX& q, const VectorX& v, const VectorX& a,
+                               nb::object fext) {
+    check_state(mo, d, q, v, a, "a");
+    rnea_derivatives(mo, d, q, v, a, optional_forces(mo, fext).get());
+    return nb::make_tuple(bindings::numpy_matrix(d.dtau_dq), bindings::numpy_matrix(d.dtau_dv),
+                          bindings::numpy_matrix(d.M));
+  }, "model"_a, "data"_a, "q"_a, "v"_a, "a"_a, "fext"_a = nb::none(),
+     "(dtau_dq, dtau_dv, dtau_da) of rnea, fext fixed in the body frames; dq in the tangent space "
+     "(integrate(q, dq)), as pinocchio.computeRNEADerivatives. dtau_da = M, both triangles.");
+  m.def("aba_derivatives", [](const Model& mo, Data& d, const VectorX& q, const VectorX& v, const VectorX& tau,
+                              nb::object fext) {
+    check_state(mo, d, q, v, tau, "tau");
+    aba_derivatives(mo, d, q, v, tau, optional_forces(mo, fext).get());
+    return nb::make_tuple(bindings::numpy_matrix(d.ddq_dq), bindings::numpy_matrix(d.ddq_dv),
+                          bindings::numpy_matrix(d.Minv));
+  }, "model"_a, "data"_a, "q"_a, "v"_a, "tau"_a, "fext"_a = nb::none(),
+     "(ddq_dq, ddq_dv, ddq_dtau) of aba, as pinocchio.computeABADerivatives; ddq_dtau = M^-1.");
   m.def("kinetic_energy", [](const Model& mo, Data& d, const VectorX& q, const VectorX& v) {
     check_data(mo, d);
     check_configuration(mo, q);

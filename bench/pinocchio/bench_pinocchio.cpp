@@ -1,10 +1,10 @@
-// The baseline of bench_multibody: Pinocchio's C++ RNEA, CRBA, ABA and forward
-// kinematics on the same tree (its MJCF export) and the same state file.
+// The baseline of bench_multibody: Pinocchio's C++ RNEA, CRBA, ABA, forward
+// kinematics and RNEA/ABA derivatives on the same tree and the same state file.
 //
 //   bench_pinocchio [benchmark flags] PINOCCHIO_MODEL_TEXT STATE_FILE
 //
 // PINOCCHIO_MODEL_TEXT is Pinocchio's own text serialization of the model
-// (Python: pinocchio.buildModelFromMJCF(...).saveToText(path)), so this runs
+// (Python: tests/trees.py's pinocchio_chain(model).saveToText(path)), so this runs
 // exactly the model Pinocchio's Python bindings run. Built with
 // -DALEXCORE_BENCH=ON when the pip package `pin` (which ships Pinocchio's C++
 // library under cmeel.prefix) is found. bench/bench_multibody.py runs it.
@@ -12,9 +12,11 @@
 
 #include <iostream>
 
+#include <pinocchio/algorithm/aba-derivatives.hpp>
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/rnea-derivatives.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/serialization.hpp>
@@ -44,10 +46,26 @@ void BM_forward_kinematics(benchmark::State& st) {
     benchmark::DoNotOptimize(d.a.back().toVector().data());
   }
 }
+void BM_rnea_derivatives(benchmark::State& st) {
+  pinocchio::Data d(g_model);
+  for (auto _ : st) {
+    pinocchio::computeRNEADerivatives(g_model, d, g_q, g_v, g_a);
+    benchmark::DoNotOptimize(d.dtau_dq.data());
+  }
+}
+void BM_aba_derivatives(benchmark::State& st) {
+  pinocchio::Data d(g_model);
+  for (auto _ : st) {
+    pinocchio::computeABADerivatives(g_model, d, g_q, g_v, g_a);
+    benchmark::DoNotOptimize(d.ddq_dq.data());
+  }
+}
 BENCHMARK(BM_rnea);
 BENCHMARK(BM_crba);
 BENCHMARK(BM_aba);
 BENCHMARK(BM_forward_kinematics);
+BENCHMARK(BM_rnea_derivatives);
+BENCHMARK(BM_aba_derivatives);
 }  // namespace
 
 int main(int argc, char** argv) {

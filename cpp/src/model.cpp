@@ -197,7 +197,20 @@ Data::Data(const Model& model)
       tau(VectorX::Zero(model.nv)),
       zero_v(VectorX::Zero(model.nv)),
       M(MatrixX::Zero(model.nv, model.nv)),
-      ddq(VectorX::Zero(model.nv)) {
+      ddq(VectorX::Zero(model.nv)),
+      nv_subtree(model.nbodies(), 0),
+      ov(model.nbodies(), Motion::Zero()),
+      oa_gf(model.nbodies(), Motion::Zero()),
+      oh(model.nbodies(), Force::Zero()),
+      of(model.nbodies(), Force::Zero()),
+      oYcrb(model.nbodies(), Matrix6::Zero()),
+      doYcrb(model.nbodies(), Matrix6::Zero()),
+      dtau_dq(MatrixX::Zero(model.nv, model.nv)),
+      dtau_dv(MatrixX::Zero(model.nv, model.nv)),
+      Minv(MatrixX::Zero(model.nv, model.nv)),
+      ddq_dq(MatrixX::Zero(model.nv, model.nv)),
+      ddq_dv(MatrixX::Zero(model.nv, model.nv)),
+      M_llt(model.nv) {
   for (int i = 0; i < model.nbodies(); ++i) {
     const int nv = model.joints[i].nv;
     S[i] = Matrix6x::Zero(6, nv);
@@ -205,6 +218,11 @@ Data::Data(const Model& model)
     Dinv[i].setZero(nv, nv);
     u[i].setZero(nv);
   }
+  for (int i = model.nbodies() - 1; i >= 0; --i) {
+    nv_subtree[i] += model.joints[i].nv;
+    if (model.joints[i].parent >= 0) nv_subtree[model.joints[i].parent] += nv_subtree[i];
+  }
+  for (auto* m : {&dJ, &dVdq, &dAdq, &dAdv, &dFdq, &dFdv, &dFda, &dYtJ}) m->setZero(6, model.nv);
 }
 
 }  // namespace alexcore

@@ -18,6 +18,7 @@ from ._version import __version__
 from .multibody import (aba, body_jacobian, crba, difference, forward_kinematics, integrate, kinetic_energy,
                         momentum, neutral, nonlinear_effects, normalize, point_acceleration, point_jacobian,
                         point_position, point_velocity, potential_energy, rnea, tangent_map)
+from .multibody import aba_derivatives, rnea_derivatives
 from .model import ModelDescription, ModelFileError, alex_model, alex_model_description, load_model, to_mjcf
 from .system import SimulationResult, SystemDescription, alex_system, load_system
 

@@ -31,6 +31,8 @@ SIGNATURES = {
     "nonlinear_effects": ("model", "data", "q", "v"),
     "crba": ("model", "data", "q"),
     "aba": ("model", "data", "q", "v", "tau", "fext"),
+    "rnea_derivatives": ("model", "data", "q", "v", "a", "fext"),
+    "aba_derivatives": ("model", "data", "q", "v", "tau", "fext"),
     "kinetic_energy": ("model", "data", "q", "v"),
     "potential_energy": ("model", "data", "q"),
     "momentum": ("model", "data", "q", "v"),

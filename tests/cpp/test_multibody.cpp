@@ -138,6 +138,39 @@ TEST_P(Trees, JacobiansMatchFiniteDifferences) {
   }
 }
 
+// The analytical derivatives of RNEA and ABA against central differences, the
+// q-direction on the manifold (q (+) eps e_k), with external forces on every body.
+TEST_P(Trees, DynamicsDerivativesMatchCentralDifferences) {
+  const Model m = every_joint_tree(GetParam());
+  Data d(m), dfd(m);
+  Rng rng;
+  const VectorX q = random_configuration(m, rng), v = rng.vector(m.nv), a = rng.vector(m.nv);
+  const VectorX tau = rng.vector(m.nv);
+  std::vector<Force> fext(m.nbodies());
+  for (auto& f : fext) f = Force(rng.vector(6));
+  rnea_derivatives(m, d, q, v, a, &fext);
+  const MatrixX dtau_dq = d.dtau_dq, dtau_dv = d.dtau_dv, M = d.M;
+  EXPECT_LT(max_abs(d.tau - rnea(m, dfd, q, v, a, &fext)), 1e-12 * (1 + max_abs(d.tau)));
+  EXPECT_LT(max_abs(M - crba(m, dfd, q)), 1e-12 * (1 + max_abs(M)));
+  aba_derivatives(m, d, q, v, tau, &fext);
+  const double eps = 1e-6;
+  for (int k = 0; k < m.nv; ++k) {
+    const VectorX e = VectorX::Unit(m.nv, k) * eps;
+    const auto central = [&](const VectorX& plus, const VectorX& minus) { return VectorX((plus - minus) / (2 * eps)); };
+    const std::string col = "column " + std::to_string(k);
+    const VectorX tq = central(rnea(m, dfd, integrate(m, q, e), v, a, &fext), rnea(m, dfd, integrate(m, q, -e), v, a, &fext));
+    const VectorX tv = central(rnea(m, dfd, q, v + e, a, &fext), rnea(m, dfd, q, v - e, a, &fext));
+    EXPECT_LT(max_abs(dtau_dq.col(k) - tq), 1e-6 * (1 + max_abs(tq))) << col;
+    EXPECT_LT(max_abs(dtau_dv.col(k) - tv), 1e-6 * (1 + max_abs(tv))) << col;
+    const VectorX aq = central(aba(m, dfd, integrate(m, q, e), v, tau, &fext), aba(m, dfd, integrate(m, q, -e), v, tau, &fext));
+    const VectorX av = central(aba(m, dfd, q, v + e, tau, &fext), aba(m, dfd, q, v - e, tau, &fext));
+    const VectorX at = central(aba(m, dfd, q, v, tau + e, &fext), aba(m, dfd, q, v, tau - e, &fext));
+    EXPECT_LT(max_abs(d.ddq_dq.col(k) - aq), 1e-6 * (1 + max_abs(aq))) << col;
+    EXPECT_LT(max_abs(d.ddq_dv.col(k) - av), 1e-6 * (1 + max_abs(av))) << col;
+    EXPECT_LT(max_abs(d.Minv.col(k) - at), 1e-6 * (1 + max_abs(at))) << col;
+  }
+}
+
 TEST_P(Trees, IntegrateDifferenceRoundTrip) {
   const Model m = every_joint_tree(GetParam());
   Rng rng;

@@ -66,6 +66,18 @@ const MatrixX& crba(const Model& model, Data& data, const VectorX& q);
 const VectorX& aba(const Model& model, Data& data, const VectorX& q, const VectorX& v,
                    const VectorX& tau, const std::vector<Force>* fext = nullptr);
 
+// rnea_derivatives.cpp: the partial derivatives of rnea at (q, v, a[, fext]),
+// fext held fixed in the body frames: data.dtau_dq, data.dtau_dv and
+// data.M = dtau/da (both triangles); data.tau = rnea. The q-derivative is
+// taken in the tangent space, d tau(integrate(q, dq)) / d dq at dq = 0, as
+// Pinocchio's computeRNEADerivatives.
+void rnea_derivatives(const Model& model, Data& data, const VectorX& q, const VectorX& v, const VectorX& a,
+                      const std::vector<Force>* fext = nullptr);
+// aba_derivatives.cpp: the partial derivatives of aba at (q, v, tau[, fext]):
+// data.ddq_dq, data.ddq_dv and data.Minv = dddq/dtau; data.ddq = aba.
+void aba_derivatives(const Model& model, Data& data, const VectorX& q, const VectorX& v, const VectorX& tau,
+                     const std::vector<Force>* fext = nullptr);
+
 // energy.cpp
 double kinetic_energy(const Model& model, Data& data, const VectorX& q, const VectorX& v);
 double potential_energy(const Model& model, Data& data, const VectorX& q);

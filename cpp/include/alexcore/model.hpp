@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Cholesky>
+
 #include "alexcore/spatial.hpp"
 
 namespace alexcore {
@@ -96,8 +98,20 @@ struct Data {
 
   VectorX tau;  // rnea output
   VectorX zero_v;  // nv zeros: nonlinear_effects' acceleration, without allocating
-  MatrixX M;    // crba output (full symmetric)
+  MatrixX M;    // crba output (full symmetric); rnea_derivatives' dtau/da
   VectorX ddq;  // aba output
+
+  // rnea_derivatives / aba_derivatives (Carpentier & Mansard 2018), in the
+  // world frame and with Pinocchio's names. Bodies are stored depth-first, so
+  // the v-columns of body i's subtree are idx_v .. idx_v + nv_subtree[i].
+  std::vector<int> nv_subtree;
+  std::vector<Motion> ov, oa_gf;         // world velocity; acceleration minus gravity
+  std::vector<Force> oh, of;             // world momentum; body force (composite in the backward pass)
+  std::vector<Matrix6> oYcrb, doYcrb;    // world (composite) inertia and its variation with ov
+  Eigen::Matrix<double, 6, Eigen::Dynamic> dJ, dVdq, dAdq, dAdv, dFdq, dFdv, dFda, dYtJ;  // 6 x nv
+  MatrixX dtau_dq, dtau_dv;  // nv x nv, q-derivative in the tangent space (q (+) dq)
+  MatrixX Minv, ddq_dq, ddq_dv;
+  Eigen::LLT<MatrixX> M_llt;
 };
 
 enum class ReferenceFrame { Local, World, LocalWorldAligned };
