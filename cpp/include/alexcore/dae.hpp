@@ -96,10 +96,9 @@ bool dae_residual(DaeWorkspace& ws, double t, const double* y, const double* yp,
 // requested parameter: directional difference quotients of F along
 // (s_k, s'_k, e_k) with a small fixed step eps[k] per parameter, so that
 // they are linear in the sensitivities to the difference error, from r =
-// F(t, y, y'), which IDAS hands over (its resval: measured equal to F at the
-// converged states in all 30 000 calls of a card-A fit).
-// With IDAS' own quotients (step sqrt(rtol)) the sensitivities of ALEX were
-// wrong by up to 100 % and the corrector failed (docs/estimation.md).
+// F(t, y, y'), which IDAS hands over (its resval, F at the converged states).
+// IDAS' own quotients (step sqrt(rtol)) gave ALEX wrong sensitivities and
+// corrector failures (docs/estimation.md).
 bool dae_sensitivity_residual(DaeWorkspace& ws, double t, const double* y, const double* yp, const double* r,
                               const std::vector<int>& parameters, const std::vector<double>& eps,
                               const double* const* yS, const double* const* ypS, double* const* rS);

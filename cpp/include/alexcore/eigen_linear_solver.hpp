@@ -1,7 +1,6 @@
 // A SUNDIALS dense direct linear solver backed by Eigen's partial-pivoting
-// LU: SUNDIALS' own dense LU is an unvectorised loop, and for the ALEX DAE
-// (about 60 unknowns) its factorisation and back-substitution took half the
-// integration time.
+// LU: SUNDIALS' own dense LU is an unvectorised loop, too slow for the ALEX
+// DAE's iteration matrix (docs/dae.md).
 #pragma once
 
 #include <sundials/sundials_context.h>

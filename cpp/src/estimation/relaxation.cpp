@@ -184,7 +184,7 @@ class ProgressRelay final : public ceres::IterationCallback {
       return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
     // Or when no step can gain more than the decrement tolerance: once the cost's own
     // noise exceeds what is left to gain, LM only tries ever shorter steps that the
-    // noise rejects (a diagnosis refit: 15 of 20 iterations).
+    // noise rejects (docs/estimation.md, "Convergence").
     if (info.decrement < options_.decrement_tolerance || newly_pinned_) return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
     return ceres::SOLVER_CONTINUE;
   }
