@@ -1,7 +1,6 @@
 // Results as fresh NumPy arrays, made by numpy.empty and filled through the
-// buffer protocol: about 1 us faster per call than nanobind's Eigen return
-// (an ndarray wrapper passed through numpy.asarray), which was most of a call
-// to rnea on the ALEX tree.
+// buffer protocol: nanobind's Eigen return (an ndarray wrapper passed through
+// numpy.asarray) was most of a call to rnea on the ALEX tree (docs/multibody.md).
 #pragma once
 
 #include <Eigen/Core>
