@@ -119,3 +119,43 @@ def test_process_and_measurement_split():
     assert all(isinstance(e, Effect) for e in process_effects(spec))
     sides = {e.name: e.side for e in parse_effects(list(effect_library()))}
     assert sum(s == "measurement" for s in sides.values()) == 3
+
+
+def test_cpp_sensor_parameters_are_the_registrys_measurement_parameters():
+    """The fit's measurement-side parameters (C++ flight_simulator.cpp) are named by the registry."""
+    from alexcore import _core
+    registry = [f"{name}.{k}" for name, spec in effect_library().items() if spec["side"] == "measurement"
+                for k in spec["params"]]
+    assert list(_core.sensor_parameter_names()) == registry
+
+
+def test_each_process_patch_makes_a_model_that_loads_with_the_effects_values():
+    import tomllib
+
+    from alexcore.flight import apply_process_effects
+    from alexcore.model import DATA_DIR
+    from alexcore.system import load_system
+    nominal = tomllib.loads((DATA_DIR / "alex.toml").read_text())
+    assert apply_process_effects(nominal, parse_effects(["imu_bias", "lens_distortion"])) == nominal
+    for e in process_effects(list(effect_library())):
+        raw = apply_process_effects(nominal, [e])
+        if e.patch.get("gusts"):
+            assert raw == nominal, e.name   # it acts through the gust inputs
+            continue
+        system = load_system(raw, e.name).system
+        values = dict(zip(system.parameter_names, system.parameter_values))
+        assert {k: values[f"{e.name}.{k}"] for k in e.params} == e.params, e.name
+
+
+def test_a_patch_path_the_model_file_lacks_is_named():
+    from alexcore.flight import apply_process_effects
+    with pytest.raises(ValueError, match=r"effect 'actuator_lag': the model file has no 'actuator.enabled'"):
+        apply_process_effects({"parameters": {"actuator_lag.tau_s": 0.3, "actuator_lag.delay_s": 0.1}},
+                              ["actuator_lag"])
+    with pytest.raises(ValueError, match=r"effect 'steady_wind': the model file has no parameter 'steady_wind"):
+        apply_process_effects({"parameters": {}}, ["steady_wind"])
+
+
+def test_the_diagnosis_candidates_are_the_registrys_effects():
+    from alexcore.diagnosis.settings import ALL_EFFECTS
+    assert sorted(ALL_EFFECTS) == sorted(effect_library())

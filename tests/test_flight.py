@@ -104,6 +104,7 @@ def test_simulation_follows_the_independent_truth_simulator(nominal, card_a):
     assert nrms_psi < 0.15 and nrms_r < 0.1   # measured 0.08 and 0.04 (sensor noise alone: ~0.07, 0.04)
 
 
+@pytest.mark.filterwarnings("ignore::alexcore.effects.EffectRangeWarning")   # zero: outside on purpose
 @pytest.mark.parametrize("effect", [
     {"name": "steady_wind", "params": {"speed_ms": 0.0}},
     {"name": "relative_motion_drag", "params": {"cd_psi2": 0.0}},
@@ -185,7 +186,7 @@ def test_the_rigid_switch_keeps_the_actuator_stage():
 def test_unknown_effect_and_parameter_are_named():
     with pytest.raises(ValueError, match="unknown effect 'gravity_waves'"):
         Flight.build(effects=[{"name": "gravity_waves"}])
-    with pytest.raises(ValueError, match="no parameter 'tau'"):
+    with pytest.raises(ValueError, match=r"unknown parameter\(s\) 'tau'"):
         Flight.build(effects=[{"name": "actuator_lag", "params": {"tau": 0.3}}])
     with pytest.raises(ValueError, match="unknown parameter 'Cxyz'"):
         Flight.build(params={"Cxyz": 1.0})

@@ -9,7 +9,7 @@ from scipy.spatial.transform import Rotation
 
 import alexcore as ac
 import reference_sensors as reference
-from alexcore.sensors import measurement_effects
+from alexcore.effects import Effect
 
 G = 9.81
 
@@ -125,7 +125,7 @@ def test_imu_bias_adds_to_gyro_and_accelerometer(desc, meta, rng):
     Q, V, A = random_states(desc.model, rng, 5)
     clean = ac.measure_trajectory(desc, Q, V, A, meta)
     biased = ac.measure_trajectory(desc, Q, V, A, meta, effects=[{"name": "imu_bias", "params": {"gyro_z": -0.02}}])
-    d = measurement_effects(["imu_bias"])["imu_bias"]
+    d = Effect("imu_bias").params
     expect = np.r_[d["gyro_x"], d["gyro_y"], -0.02, d["accel_x"], d["accel_y"], d["accel_z"]]
     assert np.allclose(biased[:, :6] - clean[:, :6], expect, atol=1e-12)
     assert np.array_equal(biased[:, 6:], clean[:, 6:], equal_nan=True)

@@ -1,12 +1,15 @@
 """The effect library: candidate unmodelled effects (reference sheet section 5) as data.
 
-data/effects.toml lists each effect's side (process: acts inside the flight dynamics; measurement:
-acts on the sensors), its parameters with defaults, units, plausible ranges and hard bounds, and a
-one-line model. :func:`parse_effects` reads the command-line form ``ID:param=value,param=value``;
-the simulator (alexcore.flight, alexcore.sensors) implements the models. See docs/effects.md.
+data/effects.toml is the one registry: each effect's side (process: acts inside the flight
+dynamics; measurement: acts on the sensors), its parameters with defaults, units, plausible ranges
+and hard bounds, a one-line model and, for a process effect, its patch of the model file.
+:func:`parse_effects` reads the command-line form ``ID:param=value,param=value``; the
+:class:`Effect` objects it makes travel unchanged to the flight model (alexcore.flight, which
+applies the patches) and the sensor model (alexcore.sensors). See docs/effects.md.
 """
 from __future__ import annotations
 
+import copy
 import math
 import tomllib
 import warnings
@@ -14,8 +17,21 @@ from dataclasses import dataclass, field
 
 from .records import DATA_DIR
 
-LIBRARY: dict[str, dict] = tomllib.loads((DATA_DIR / "effects.toml").read_text())
 SIDES = ("process", "measurement")
+
+
+def _checked(library: dict) -> dict:
+    """The registry, each entry with a known side and a patch exactly when it is a process effect."""
+    for name, spec in library.items():
+        if spec.get("side") not in SIDES:
+            raise ValueError(f"data/effects.toml: [{name}] side must be one of {', '.join(SIDES)}")
+        if (spec["side"] == "process") != isinstance(spec.get("patch"), dict):
+            raise ValueError(f"data/effects.toml: [{name}] a process effect has a patch table, a measurement "
+                             f"effect none")
+    return library
+
+
+LIBRARY: dict[str, dict] = _checked(tomllib.loads((DATA_DIR / "effects.toml").read_text()))
 
 
 class EffectError(ValueError):
@@ -48,8 +64,7 @@ class Effect:
     params: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        if not isinstance(self.name, str) or self.name not in LIBRARY:
-            raise EffectError(f"unknown effect {self.name!r} (known: {', '.join(LIBRARY)})")
+        side_of(self.name)
         specs = LIBRARY[self.name]["params"]
         if not isinstance(self.params or {}, dict):
             raise EffectError(f"effect '{self.name}': params must be a table {{param: value}}, got {self.params!r}")
@@ -68,18 +83,39 @@ class Effect:
             full[key] = float(value)
         object.__setattr__(self, "params", full)
 
+    @classmethod
+    def fitted(cls, name: str, params: dict) -> "Effect":
+        """An effect at fitted values: checked like any other, but without the plausible-range
+        warning (the diagnosis judges a fit's plausibility itself, with its own widening)."""
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", EffectRangeWarning)
+            return cls(name, params)
+
     @property
     def side(self) -> str:
-        return LIBRARY[self.name]["side"]
+        return side_of(self.name)
+
+    @property
+    def patch(self) -> dict:
+        """The model-file patch of a process effect (effects.toml; {} for a measurement effect)."""
+        return LIBRARY[self.name].get("patch", {})
 
     def to_dict(self) -> dict:
         """The form of the truth files and of Flight.build: {"name", "params", "side"}."""
         return {"name": self.name, "params": dict(self.params), "side": self.side}
 
 
+def side_of(name: str) -> str:
+    """The side ("process" or "measurement") of a known effect."""
+    if not isinstance(name, str) or name not in LIBRARY:
+        raise EffectError(f"unknown effect {name!r} (known: {', '.join(LIBRARY)})")
+    return LIBRARY[name]["side"]
+
+
 def effect_library() -> dict[str, dict]:
-    """The registry: effect id -> {side, model, params: {name: {default, unit, range, valid, about}}}."""
-    return {name: {**spec, "params": {k: dict(v) for k, v in spec["params"].items()}} for name, spec in LIBRARY.items()}
+    """The registry: effect id -> {side, model, params: {name: {default, unit, range, valid, about}}
+    and, for a process effect, patch} (a copy)."""
+    return copy.deepcopy(LIBRARY)
 
 
 def parse_effect(text: str) -> Effect:

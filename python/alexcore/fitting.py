@@ -15,7 +15,7 @@ import numpy as np
 from . import _core
 from .effects import parse_effects
 from .estimation import FitResult, _result, set_record_layout
-from .flight import MEASUREMENT_EFFECTS, Flight
+from .flight import Flight
 from .flightsim import initial_heading
 from .model import DATA_DIR
 from .parallel import available_cores
@@ -56,11 +56,6 @@ class FlightFit:
         return out
 
 
-def effect_dicts(effects) -> list[dict]:
-    """Effects (CLI strings, Effect objects or {"name", "params"} dicts) as checked dicts with all parameters."""
-    return [{"name": e.name, "params": dict(e.params)} for e in parse_effects(list(effects or []))]
-
-
 def _records(records) -> list[Record]:
     return [r if isinstance(r, Record) else read_record(r) for r in records]
 
@@ -95,8 +90,7 @@ def record_simulator(flight: Flight, record: Record, fitted: list[str], channels
         raise RecordError(f"{record.source}: the inputs delta_l, delta_r have missing samples")
     trim = flight.trim(float(dl[0]), float(dr[0]), heading=initial_heading(record), params=params,
                        position=tuple(CONFIG["start_position_ned_m"]))
-    cfg = sensor_config(flight.description, meta_for_channels(record.meta, channels), [e for e in effect_dicts(effects)
-                                                           if e["name"] in MEASUREMENT_EFFECTS])
+    cfg = sensor_config(flight.description, meta_for_channels(record.meta, channels), effects)
     opt = _core.SimulationOptions()
     opt.rtol = CONFIG["rtol"]
     jacobian = jacobian or CONFIG["jacobian"]
@@ -173,8 +167,8 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     jacobian: "sensitivities" (IDAS) or "differences" (None: data/fitting.toml)."""
     recs, holdout = _records(records), _records(holdout)
     check_distinct(recs, holdout)
-    effects = effect_dicts(effects)
-    flight = Flight.build(effects=[e for e in effects if e["name"] not in MEASUREMENT_EFFECTS],
+    effects = parse_effects(effects)
+    flight = Flight.build(effects=effects,
                           params={k: v for k, v in (start or {}).items() if k not in SENSOR_PARAMETERS})
     fitted = _parameter_names(flight, params)
     channels = list(channels or CONFIG["channels"])

@@ -3,8 +3,9 @@ evaluated inside the DAE residual: monolithic coupling, no exchange lag),
 the process-side effects of the effect library switched on as branches of
 the model, trim and flight simulation.
 
-Effects change the model file before it is loaded (data, not code paths):
-a parameter value, an element switched on, the actuator stage, or for
+Effects change the model file before it is loaded (data, not code paths),
+each by the patch beside its entry in data/effects.toml: its parameter
+values, an element or the actuator stage switched on, or for
 line_elasticity a slide joint inserted in each riser. Switched off, each is
 exactly the nominal model.
 """
@@ -12,19 +13,16 @@ from __future__ import annotations
 
 import copy
 import math
-import tomllib
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import _core
+from .effects import Effect, process_effects
 from .keys import read_toml
 from .model import DATA_DIR, ModelFileError
 from .system import SystemDescription, load_system
 
-PROCESS_EFFECTS = ("turbulence", "steady_wind", "apparent_mass", "actuator_lag", "control_line_friction",
-                   "line_elasticity", "relative_motion_drag")
-MEASUREMENT_EFFECTS = ("camera_misalignment", "lens_distortion", "imu_bias")
 GUSTS = ("gust_u", "gust_v", "gust_w")
 
 
@@ -53,51 +51,53 @@ class FlightTrajectory:
     stats: dict = field(default_factory=dict)
 
 
-def _effect_params(effect: dict) -> dict:
-    return dict(effect.get("params", {}))
-
-
 def apply_process_effects(raw: dict, effects) -> dict:
-    """The model file with the process-side effects switched on (a copy)."""
+    """The model file with the process effects among ``effects`` switched on (a copy): each by
+    its patch in data/effects.toml; measurement effects are the sensors' and passed by."""
     raw = copy.deepcopy(raw)
     params = raw.setdefault("parameters", {})
-    for e in effects:
-        name, ep = e["name"], _effect_params(e)
-        if name in MEASUREMENT_EFFECTS or name == "turbulence":
-            continue   # sensors, resp. the gust inputs, carry these
-        if name not in PROCESS_EFFECTS:
-            raise ValueError(f"unknown effect '{name}' (process: {', '.join(PROCESS_EFFECTS)}; "
-                             f"measurement: {', '.join(MEASUREMENT_EFFECTS)})")
-        for k, v in ep.items():
-            key = f"{name}.{k}"
-            if name != "line_elasticity" and key not in params:
-                raise ValueError(f"effect '{name}' has no parameter '{k}'")
-            params[key] = float(v)
-        if name == "steady_wind":
-            params.setdefault("steady_wind.speed_ms", 4.0)
-            if "speed_ms" not in ep:
-                params["steady_wind.speed_ms"] = 4.0
-        elif name == "relative_motion_drag" and "cd_psi2" not in ep:
-            params["relative_motion_drag.cd_psi2"] = 2.0
-        elif name == "apparent_mass":
-            for f in raw["force"]:
-                if f.get("type") == "apparent_mass":
-                    f["enabled"] = True
-        elif name in ("actuator_lag", "control_line_friction"):
-            act = raw["actuator"]
-            act["enabled"] = True
-            act["lag" if name == "actuator_lag" else "play"] = True
-        elif name == "line_elasticity":
-            _insert_riser_slides(raw, float(ep.get("k_n_per_m", 8000.0)), float(ep.get("c_ns_per_m", 150.0)))
+    for e in process_effects(effects):
+        patch = e.patch
+        unknown = set(patch) - {"set", "insert", "gusts"}
+        if unknown:
+            raise ValueError(f"data/effects.toml: [{e.name}] patch: unknown key(s) {', '.join(sorted(unknown))}")
+        if patch.get("gusts"):
+            continue   # the gust inputs carry it (Flight.gusts)
+        for k, v in e.params.items():
+            key = f"{e.name}.{k}"
+            if "insert" not in patch and key not in params:
+                raise ValueError(f"effect '{e.name}': the model file has no parameter '{key}'")
+            params[key] = v
+        for path, value in patch.get("set", {}).items():
+            _set_path(raw, path, value, e.name)
+        if "insert" in patch:
+            if patch["insert"] not in INSERTS:
+                raise ValueError(f"data/effects.toml: [{e.name}] patch: unknown insert '{patch['insert']}' "
+                                 f"(known: {', '.join(INSERTS)})")
+            INSERTS[patch["insert"]](raw)
     return raw
 
 
-def _insert_riser_slides(raw: dict, k: float, c: float) -> None:
+def _set_path(raw: dict, path: str, value, effect: str) -> None:
+    """raw at the dotted path = value; in an array of tables the next part names the entry."""
+    *parents, last = path.split(".")
+    node = raw
+    for part in parents:
+        if isinstance(node, list):
+            node = next((x for x in node if isinstance(x, dict) and x.get("name") == part), None)
+        else:
+            node = node.get(part) if isinstance(node, dict) else None
+        if node is None:
+            raise ValueError(f"effect '{effect}': the model file has no '{path}' (its patch in data/effects.toml)")
+    if not isinstance(node, dict):
+        raise ValueError(f"effect '{effect}': the model file has no '{path}' (its patch in data/effects.toml)")
+    node[last] = value
+
+
+def _insert_riser_slides(raw: dict) -> None:
     """Riser plus line stretch: a slide joint along each riser below R1's riser
-    end, carrying the line triangle, with an axial spring-damper."""
-    params = raw["parameters"]
-    params["line_elasticity.k_n_per_m"] = k
-    params["line_elasticity.c_ns_per_m"] = c
+    end, carrying the line triangle, with an axial spring-damper (stiffness and damping:
+    the effect's parameters, already in the model file's [parameters])."""
     bodies = raw["body"]
     for side in ("l", "r"):
         lines = next(b for b in bodies if b["name"] == f"lines_{side}")
@@ -110,18 +110,23 @@ def _insert_riser_slides(raw: dict, k: float, c: float) -> None:
                                  damping="line_elasticity.c_ns_per_m"))
 
 
+# The structural patches that data/effects.toml names by `insert`.
+INSERTS = {"riser_slides": _insert_riser_slides}
+
+
 class Flight:
     """ALEX in flight: build with effects and parameter overrides, trim, simulate."""
 
-    def __init__(self, description: SystemDescription, system: _core.System, effects, params: dict):
+    def __init__(self, description: SystemDescription, system: _core.System, effects: list[Effect], params: dict):
         self.description = description
         self.system = system
-        self.effects = list(effects)
+        self.effects = list(effects)   # the process effects switched on
         self._overrides = dict(params)
         self.stroke_limits = None   # (min, max) [m] of delta_l, delta_r: the model file's [actuator] stroke_m
 
     @classmethod
     def build(cls, effects=(), params: dict | None = None, rigid: bool = False, model_file=None) -> "Flight":
+        effects = process_effects(effects)   # measurement effects are the sensors'
         path = DATA_DIR / "alex.toml" if model_file is None else model_file   # '' is a bad name, not the default
         raw = path if isinstance(path, dict) else read_toml(path, ModelFileError, "model file")
         desc = load_system(apply_process_effects(raw, effects), str(path))
@@ -183,10 +188,10 @@ class Flight:
                              f"range [{lo:g}, {hi:g}] m ([actuator] stroke_m of the model file)")
 
     def gusts(self, t, trim: TrimState, seed: int) -> np.ndarray | None:
-        turb = next((e for e in self.effects if e["name"] == "turbulence"), None)
+        turb = next((e for e in self.effects if e.patch.get("gusts")), None)
         if turb is None:
             return None
-        w20 = float(_effect_params(turb).get("w20_ms", 7.7))
+        w20 = turb.params["w20_ms"]
         dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.02
         series = _core.turbulence_series(w20, self.altitude(trim), trim.airspeed, dt, float(t[-1] - t[0]) + dt,
                                          int(seed))

@@ -15,7 +15,7 @@ import tomllib
 import numpy as np
 
 from .cards import Card, inputs_from_record, load_card
-from .effects import Effect, measurement_effects, parse_effects, process_effects
+from .effects import Effect, parse_effects
 from .records import DATA_DIR, Record, RecordError
 
 CONFIG = tomllib.loads((DATA_DIR / "flightsim.toml").read_text())
@@ -123,8 +123,7 @@ def simulate_record(source: Card | Record | str, duration: float | None = None, 
     flight_seed, sensor_seed = seeds(seed)
     started = time.perf_counter()
     say(f"simulate: building the flight model (effects: {', '.join(e.name for e in effects) or 'none'})")
-    flight = Flight.build(effects=[{"name": e.name, "params": e.params} for e in process_effects(effects)],
-                          params=params or {}, model_file=model_file)
+    flight = Flight.build(effects=effects, params=params or {}, model_file=model_file)
     position = tuple(CONFIG["start_position_ned_m"])
     trim = flight.trim(delta_l=float(dl[0]), delta_r=float(dr[0]), heading=heading, position=position)
     say(f"simulate: trim at heading {math.degrees(heading):.1f} deg: airspeed {trim.airspeed:.2f} m/s, "
@@ -133,8 +132,7 @@ def simulate_record(source: Card | Record | str, duration: float | None = None, 
     traj = flight.simulate(t - t[0], dl, dr, x0=trim, seed=flight_seed)
     say(f"simulate: flown in {time.perf_counter() - started:.1f} s; sensors ...")
     table = sensor_table(flight.description, traj.t, traj.q, traj.v, traj.vdot, meta,
-                         effects=[{"name": e.name, "params": e.params} for e in measurement_effects(effects)],
-                         seed=sensor_seed)
+                         effects=effects, seed=sensor_seed)
     table = table.drop(columns=["delta_l", "delta_r"], errors="ignore")   # the commanded strokes are ours
     table["t"] = t   # the record's own times (a flown record may not start at 0)
     table.insert(1, "delta_l", dl)

@@ -20,11 +20,11 @@ import pandas as pd
 from . import _core
 from ._core import ModelError
 from .camera import TRIM_X_M, TRIM_Y_M, Camera, markers_from_record_meta, rotation_rpy
+from .effects import EffectError, measurement_effects
 from .model import ModelDescription, _Resolver
 
 CONFIG = tomllib.loads((Path(__file__).parent / "data" / "sensors.toml").read_text())
 SENSOR_CHANNELS: tuple[str, ...] = tuple(_core.sensor_channel_names())
-MEASUREMENT_EFFECTS: dict[str, dict] = CONFIG["effects"]
 _WRAPPED = ("phi", "psi", "psi_rel")   # angles in (-pi, pi]
 
 
@@ -55,38 +55,10 @@ def camera_model(camera: Camera) -> _core.CameraModel:
     return c
 
 
-def _effect_params(effect) -> tuple[str, dict]:
-    """(name, params) of an effect given as a name or as ``{"name": ..., "params": {...}}`` (truth.json)."""
-    if isinstance(effect, str):
-        return effect, {}
-    if not isinstance(effect, dict) or "name" not in effect:
-        raise ModelError(f"effect must be a name or {{'name': ..., 'params': {{...}}}}, got {effect!r}")
-    return effect["name"], dict(effect.get("params") or {})
-
-
-def measurement_effects(effects) -> dict[str, dict]:
-    """The measurement effects among ``effects`` with their parameters (defaults filled in).
-    Process effects are passed by; an unknown effect or parameter raises ModelError."""
-    out = {}
-    for effect in effects or ():
-        name, params = _effect_params(effect)
-        if name in CONFIG["process_effects"]["names"]:
-            continue
-        if name not in MEASUREMENT_EFFECTS:
-            known = list(MEASUREMENT_EFFECTS) + CONFIG["process_effects"]["names"]
-            raise ModelError(f"unknown effect '{name}' (known: {', '.join(known)})")
-        defaults = MEASUREMENT_EFFECTS[name]
-        unknown = set(params) - set(defaults)
-        if unknown:
-            raise ModelError(f"effect '{name}': unknown parameter(s) {', '.join(sorted(unknown))} "
-                             f"(known: {', '.join(defaults)})")
-        out[name] = {k: float(params.get(k, v)) for k, v in defaults.items()}
-    return out
-
-
 def sensor_config(desc, record_meta: dict, effects=(), gps_origin=(0.0, 0.0, 0.0)) -> _core.SensorConfig:
     """The C++ SensorConfig of a model (ModelDescription or SystemDescription), a record's JSON
-    meta (camera, markers: the calibrated values) and the measurement effects."""
+    meta (camera, markers: the calibrated values) and the measurement effects among ``effects``
+    (as parse_effects; process effects are passed by). A bad effect raises ModelError."""
     tree: ModelDescription = getattr(desc, "tree", desc)
     names = CONFIG["bodies"]
     cfg = _core.SensorConfig()
@@ -103,7 +75,10 @@ def sensor_config(desc, record_meta: dict, effects=(), gps_origin=(0.0, 0.0, 0.0
     cfg.markers = markers_from_record_meta(record_meta)
     calibrated = camera_model(Camera.from_record_meta(record_meta))
     true = camera_model(Camera.from_record_meta(record_meta))
-    fx = measurement_effects(effects)
+    try:
+        fx = {e.name: e.params for e in measurement_effects(effects)}
+    except EffectError as err:   # the sensor model's one error type
+        raise ModelError(str(err)) from None
     if "camera_misalignment" in fx:
         e = fx["camera_misalignment"]
         true.R = calibrated.R @ rotation_rpy(*np.radians([e["droll_deg"], e["dpitch_deg"], e["dyaw_deg"]]))

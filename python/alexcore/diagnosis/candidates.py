@@ -9,9 +9,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..effects import LIBRARY
+from ..effects import LIBRARY, Effect
 from ..fitting import SENSOR_PARAMETERS, fit_records, simulate_records
-from ..flight import MEASUREMENT_EFFECTS, Flight
+from ..flight import Flight
 from . import statistics as st
 from .settings import ALL_EFFECTS, CONFIG
 from .turbulence import judge_turbulence
@@ -40,23 +40,26 @@ def _fixed(effects) -> dict:
     return out
 
 
-def effect_specs(effects, fitted=None) -> list[dict]:
-    """{"name", "params"} of the effects; measurement effects carry their fitted values (the sensor
-    model takes them from here), process effects read theirs from the parameter vector."""
+def effect_specs(effects, fitted=None) -> list[Effect]:
+    """The Effects of the effect names; measurement effects carry their fitted values (the sensor
+    model takes them from here), process effects read theirs from the parameter vector (their
+    defaults here only make the model file that the fitted values then override)."""
     fitted = fitted or {}
     out = []
     for name in effects:
-        params = {k.split(".", 1)[1]: v for k, v in fitted.items() if k.startswith(name + ".")} \
-            if name in MEASUREMENT_EFFECTS else {}
-        out.append({"name": name, "params": params})
+        e = Effect(name)
+        if e.side == "measurement":
+            e = Effect.fitted(name, {k.split(".", 1)[1]: v for k, v in fitted.items() if k.startswith(name + ".")})
+        out.append(e)
     return out
 
 
 def flight_of(effects, fitted=None) -> Flight:
-    """The flight model with the process effects switched on and the fitted system values set."""
-    process = [e for e in effects if e not in MEASUREMENT_EFFECTS and e != "turbulence"]
+    """The flight model with the process effects switched on (turbulence aside: the filter judges
+    it) and the fitted system values set."""
     system = {k: v for k, v in (fitted or {}).items() if k not in SENSOR_PARAMETERS}
-    return Flight.build(effects=effect_specs(process), params={**_fixed(effects), **system})
+    return Flight.build(effects=effect_specs([e for e in effects if e != "turbulence"]),
+                        params={**_fixed(effects), **system})
 
 
 def refit(name, model_effects, train, holdout, start, channels, n_threads):
@@ -144,7 +147,7 @@ def turbulence(model: Model, blks, channels, say) -> tuple[dict, Model | None]:
     t0 = time.perf_counter()
     sig, tcfg = CONFIG["significance"], CONFIG["candidates"]["turbulence"]
     rng = np.random.default_rng([sig["seed"], ALL_EFFECTS.index("turbulence"), len(model.effects)])
-    sensor_effects = [e for e in effect_specs(model.effects, model.fitted) if e["name"] in MEASUREMENT_EFFECTS]
+    sensor_effects = [e for e in effect_specs(model.effects, model.fitted) if e.side == "measurement"]
     try:
         runs, info = judge_turbulence(flight_of(model.effects, model.fitted), sensor_effects, model.train,
                                       model.holdout, channels, tcfg)

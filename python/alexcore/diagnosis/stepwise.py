@@ -18,8 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..effects import side_of
 from ..fitting import _records, fit_records, simulate_records
-from ..flight import MEASUREMENT_EFFECTS, Flight
+from ..flight import Flight
 from ..interrupts import ignore_sigint
 from ..parallel import require_dask, worker_processes
 from ..records import check_distinct
@@ -223,7 +224,7 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
     if gap["significant"]:
         # A process-side gap remains: a measurement-side effect (camera, lens, IMU) may be soaking
         # up its slow part in the sensors it acts on, so it is not named.
-        k = next((k for k in range(stand) if steps[k]["effect"] in MEASUREMENT_EFFECTS), stand)
+        k = next((k for k in range(stand) if side_of(steps[k]["effect"]) == "measurement"), stand)
         if k < stand:
             stand, reason = k, ("a measurement-side effect, named only when no gap remains: a model error "
                                 "elsewhere can look like it in the sensors it acts on")
