@@ -35,8 +35,11 @@ import numpy as np  # noqa: E402
 from scipy.optimize import least_squares  # noqa: E402
 
 import alexcore as ac  # noqa: E402
-from alexcore.fitting import CONFIG, fit_records, record_simulator  # noqa: E402
+from alexcore.config import settings  # noqa: E402
+from alexcore.fitting import fit_records, record_simulator  # noqa: E402
 from alexcore.flight import Flight  # noqa: E402
+
+CONFIG = settings("fitting")
 
 OFFSET = 0.2        # start values: truth * (1 + OFFSET), as alexcore demo
 MAX_NFEV = 60       # baseline steps (trf does not count its difference simulations)

@@ -79,15 +79,16 @@ def test_fit_jacobian_from_idas_sensitivities_matches_differences(simulated, mon
     the trim's dependence) and sensor-model differences (an IMU bias) against
     central differences of tightly integrated runs, noise-weighted."""
     from alexcore import fitting
+    from alexcore.config import settings
     stem, _ = simulated
     rec = ac.read_record(stem)
     fl = fitting.Flight.build()
-    names, channels = ["Cnda", "Cnr", "imu_bias.gyro_z"], list(fitting.CONFIG["channels"])
+    names, channels = ["Cnda", "Cnr", "imu_bias.gyro_z"], list(settings("fitting")["channels"])
     theta = np.array([fl.parameters["Cnda"] * 1.1, fl.parameters["Cnr"] * 0.9, 0.002])
     sim = fitting.record_simulator(fl, rec, names, channels, jacobian="sensitivities")
     Y, dY = sim.sensitivities(theta)
     assert fitting.record_simulator(fl, rec, names, channels, jacobian="differences").sensitivities(theta) is None
-    monkeypatch.setitem(fitting.CONFIG, "rtol", 1e-9)
+    monkeypatch.setitem(settings("fitting"), "rtol", 1e-9)
     ref = fitting.record_simulator(fl, rec, names, channels, jacobian="differences")
     sigma = np.array([rec.noise_std[c] for c in channels])
     assert np.nanmax(np.abs(Y - ref.simulate(theta)) / sigma) < 0.05   # the same outputs, to the integrator's error

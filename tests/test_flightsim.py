@@ -10,6 +10,7 @@ import pytest
 from alexcore import studies
 from alexcore.cards import load_card
 from alexcore.cli import main
+from alexcore.config import settings
 from alexcore.flightsim import initial_heading, simulate_record
 from alexcore.records import Record, read_record, write_record
 
@@ -112,7 +113,7 @@ def test_simulate_refuses_bad_effects(tmp_path, capsys):
 @pytest.fixture
 def small_study(tmp_path, monkeypatch):
     """The studies on the standard input with two switches and two doubled parameters."""
-    monkeypatch.setitem(studies.CONFIG["switches"], "names", ["sw_control_line", "sw_yaw_moment"])
+    monkeypatch.setitem(settings("studies")["switches"], "names", ["sw_control_line", "sw_yaw_moment"])
     monkeypatch.setattr(studies, "doubling_names", lambda parameters, lateral: ["Cnda", "Cnr"])
     return tmp_path / "study"
 

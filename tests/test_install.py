@@ -29,6 +29,15 @@ def test_import_alexcore_loads_no_heavy_library():
     assert loaded == []
 
 
+def test_import_alexcore_reads_no_settings_file_and_a_missing_one_is_named():
+    """Settings are read on first use (alexcore.config), not when a module is imported."""
+    assert _fresh("import alexcore; from alexcore.config import settings; print(settings.cache_info().currsize)") == "0\n"
+    from alexcore.config import settings
+    assert settings("fitting") is settings("fitting")   # read once
+    with pytest.raises(ValueError, match=r"data/nonexistent.toml: no such settings file"):
+        settings("nonexistent")
+
+
 def test_lazy_names_load_on_first_use():
     loaded = json.loads(_fresh("import sys, json, alexcore as ac; ac.read_record; "
                                "print(json.dumps(sorted(m for m in ('pandas', 'cv2', 'matplotlib') if m in sys.modules)))"))

@@ -14,16 +14,15 @@ are written out in docs/video.md for the C++ sensor model.
 """
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
-from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 
 from ._core import ModelError
+from .config import settings
 
-VIDEO_CONFIG = tomllib.loads((Path(__file__).parent / "data" / "video.toml").read_text())
+VIDEO_CONFIG = settings("video")
 TRIM_X_M = VIDEO_CONFIG["relative_motion"]["trim_x_m"]
 TRIM_Y_M = VIDEO_CONFIG["relative_motion"]["trim_y_m"]
 

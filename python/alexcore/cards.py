@@ -9,19 +9,18 @@ their parameters are listed in data/card_kinds.toml.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from .config import DATA_DIR, settings
 from .keys import check_keys, check_table, read_toml
-from .records import DATA_DIR, Record, RecordError
+from .records import Record, RecordError
 
 CARD_DIR = DATA_DIR / "cards"
-_KINDS_FILE = tomllib.loads((DATA_DIR / "card_kinds.toml").read_text())
-KINDS: dict[str, dict] = _KINDS_FILE["kind"]
-LIMITS: dict[str, float] = _KINDS_FILE["limits"]
+KINDS: dict[str, dict] = settings("card_kinds")["kind"]
+LIMITS: dict[str, float] = settings("card_kinds")["limits"]
 SIDES = ("left", "right")
 _SEGMENT_KEYS = ("name", "kind", "t_start", "t_end")
 

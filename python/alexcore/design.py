@@ -18,10 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .cards import Card, card_from_dict, load_card
-from .model import DATA_DIR, read_toml
+from .config import settings
 
-CONFIG = read_toml(DATA_DIR / "design.toml", ValueError, "design settings")
-SETTINGS = CONFIG["design"]
+SETTINGS = settings("design")["design"]
 
 
 @dataclass
@@ -53,7 +52,8 @@ class Information:
 
 def card_information(card: Card, params="lateral", channels=None) -> Information:
     """The information of the record that flying `card` gives (nominal model, the records' noise)."""
-    from .fitting import CONFIG as FIT, _parameter_names, record_simulator
+    from .fitting import _parameter_names, record_simulator
+    FIT = settings("fitting")
     from .flight import Flight
     from .flightsim import simulate_record
     flight = Flight.build()
@@ -96,7 +96,7 @@ def design_card(params="lateral", duration: float = 120.0, channels=None, name: 
                 progress=True) -> tuple[Card, list[dict], Information]:
     """The greedy D-optimal card of `duration` s: (card, chosen blocks, its information)."""
     say = (lambda m: print(m, file=sys.stderr, flush=True)) if progress else (lambda m: None)
-    library = CONFIG["block"]
+    library = settings("design")["block"]
     block_time = lambda b: b["length_s"] + SETTINGS["recovery_s"]   # noqa: E731
     chosen: list[dict] = []
     used = SETTINGS["lead_trim_s"]

@@ -11,11 +11,10 @@ from __future__ import annotations
 
 import copy
 import math
-import tomllib
 import warnings
 from dataclasses import dataclass, field
 
-from .records import DATA_DIR
+from .config import settings
 
 SIDES = ("process", "measurement")
 
@@ -31,7 +30,7 @@ def _checked(library: dict) -> dict:
     return library
 
 
-LIBRARY: dict[str, dict] = _checked(tomllib.loads((DATA_DIR / "effects.toml").read_text()))
+LIBRARY: dict[str, dict] = _checked(settings("effects"))
 
 
 class EffectError(ValueError):
@@ -101,7 +100,7 @@ class Effect:
         return LIBRARY[self.name].get("patch", {})
 
     def to_dict(self) -> dict:
-        """The form of the truth files and of Flight.build: {"name", "params", "side"}."""
+        """The form of the truth files: {"name", "params", "side"}."""
         return {"name": self.name, "params": dict(self.params), "side": self.side}
 
 

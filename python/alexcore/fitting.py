@@ -7,22 +7,20 @@ from __future__ import annotations
 
 import math
 import sys
-import tomllib
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import _core
+from .config import settings
 from .effects import parse_effects
 from .estimation import FitResult, _result, set_record_layout
 from .flight import Flight
 from .flightsim import initial_heading
-from .model import DATA_DIR
 from .parallel import available_cores
 from .records import Record, RecordError, check_distinct, read_record, require_channels
 from .sensors import SENSOR_CHANNELS, meta_for_channels, sensor_config
 
-CONFIG = tomllib.loads((DATA_DIR / "fitting.toml").read_text())
 
 
 @dataclass
@@ -89,11 +87,11 @@ def record_simulator(flight: Flight, record: Record, fitted: list[str], channels
     if np.isnan(dl).any() or np.isnan(dr).any():
         raise RecordError(f"{record.source}: the inputs delta_l, delta_r have missing samples")
     trim = flight.trim(float(dl[0]), float(dr[0]), heading=initial_heading(record), params=params,
-                       position=tuple(CONFIG["start_position_ned_m"]))
+                       position=tuple(settings("fitting")["start_position_ned_m"]))
     cfg = sensor_config(flight.description, meta_for_channels(record.meta, channels), effects)
     opt = _core.SimulationOptions()
-    opt.rtol = CONFIG["rtol"]
-    jacobian = jacobian or CONFIG["jacobian"]
+    opt.rtol = settings("fitting")["rtol"]
+    jacobian = jacobian or settings("fitting")["jacobian"]
     if jacobian not in ("differences", "sensitivities"):
         raise ValueError(f"jacobian must be 'differences' or 'sensitivities', not {jacobian!r}")
     names = list(flight.system.parameter_names)
@@ -165,13 +163,14 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     cores this process may run on; threads beyond the cores only repeat work, each
     sensitivity thread integrates the states again).
     jacobian: "sensitivities" (IDAS) or "differences" (None: data/fitting.toml)."""
+    cfg = settings("fitting")
     recs, holdout = _records(records), _records(holdout)
     check_distinct(recs, holdout)
     effects = parse_effects(effects)
     flight = Flight.build(effects=effects,
                           params={k: v for k, v in (start or {}).items() if k not in SENSOR_PARAMETERS})
     fitted = _parameter_names(flight, params)
-    channels = list(channels or CONFIG["channels"])
+    channels = list(channels or cfg["channels"])
     if n_threads is None:
         n_threads = available_cores()
     stacked = _core.StackedSimulator(len(fitted))
@@ -189,12 +188,12 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     opts.parameter_names = fitted
     opts.output_names = channels
     set_record_layout(opts, [rec.t for rec in recs])
-    opts.max_iterations = int(max_iterations or CONFIG["max_iterations"])
-    opts.max_outer_iterations = int(CONFIG["max_noise_updates"])
-    opts.tolerance = float(CONFIG["tolerance"])
-    opts.decrement_tolerance = float(CONFIG["decrement_tolerance"])
-    opts.speculation_decrement = float(CONFIG["speculation_decrement"])
-    opts.fd_step = float(CONFIG["fd_step"])
+    opts.max_iterations = int(max_iterations or cfg["max_iterations"])
+    opts.max_outer_iterations = int(cfg["max_noise_updates"])
+    opts.tolerance = float(cfg["tolerance"])
+    opts.decrement_tolerance = float(cfg["decrement_tolerance"])
+    opts.speculation_decrement = float(cfg["speculation_decrement"])
+    opts.fd_step = float(cfg["fd_step"])
     opts.n_threads = int(n_threads)
     lower, upper = np.full(len(fitted), -np.inf), np.full(len(fitted), np.inf)
     for n, (lo, hi) in (bounds or {}).items():

@@ -10,15 +10,14 @@ from __future__ import annotations
 import math
 import sys
 import time
-import tomllib
 
 import numpy as np
 
+from .config import settings
 from .cards import Card, inputs_from_record, load_card
 from .effects import Effect, parse_effects
-from .records import DATA_DIR, Record, RecordError
+from .records import Record, RecordError
 
-CONFIG = tomllib.loads((DATA_DIR / "flightsim.toml").read_text())
 # What a flight by --inputs takes over from the record it flies (the rest comes from the sensor model).
 INHERITED_META = ("rate_hz", "channel_rate_hz", "noise_std", "camera", "markers_canopy_m", "vehicle")
 
@@ -27,8 +26,10 @@ def stderr_progress(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
-def initial_heading(record: Record, window_s: float = CONFIG["heading_window_s"]) -> float:
-    """The record's initial heading [rad]: circular mean of its psi samples in the first window_s."""
+def initial_heading(record: Record, window_s: float | None = None) -> float:
+    """The record's initial heading [rad]: circular mean of its psi samples in the first window_s
+    (default: heading_window_s of data/flightsim.toml)."""
+    window_s = settings("flightsim")["heading_window_s"] if window_s is None else window_s
     psi = record.channel("psi")
     t = record.t
     ok = np.isfinite(psi) & (t <= t[0] + window_s)
@@ -43,7 +44,7 @@ def initial_heading(record: Record, window_s: float = CONFIG["heading_window_s"]
 
 def check_duration(duration) -> float:
     """A flight's duration [s]: a positive, finite number up to max_duration_s (data/flightsim.toml)."""
-    top = CONFIG["max_duration_s"]
+    top = settings("flightsim")["max_duration_s"]
     if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not 0 < duration <= top:
         raise ValueError(f"duration must be a number of seconds in (0, {top:g}] (max_duration_s of "
                          f"data/flightsim.toml), got {duration!r}")
@@ -102,7 +103,7 @@ def _flight_plan(source, duration, heading, meta_template: dict):
     t = np.arange(int(round(card.duration_s * rate)) + 1) / rate
     dl, dr = card.inputs(t)
     meta["maneuvers"] = card.maneuvers
-    heading = math.radians(CONFIG["heading_deg"]) if heading is None else heading
+    heading = math.radians(settings("flightsim")["heading_deg"]) if heading is None else heading
     return t, dl, dr, meta, heading, card.name, None
 
 
@@ -124,7 +125,7 @@ def simulate_record(source: Card | Record | str, duration: float | None = None, 
     started = time.perf_counter()
     say(f"simulate: building the flight model (effects: {', '.join(e.name for e in effects) or 'none'})")
     flight = Flight.build(effects=effects, params=params or {}, model_file=model_file)
-    position = tuple(CONFIG["start_position_ned_m"])
+    position = tuple(settings("flightsim")["start_position_ned_m"])
     trim = flight.trim(delta_l=float(dl[0]), delta_r=float(dr[0]), heading=heading, position=position)
     say(f"simulate: trim at heading {math.degrees(heading):.1f} deg: airspeed {trim.airspeed:.2f} m/s, "
         f"sink {trim.sink_rate:.2f} m/s, L/D {trim.glide_ratio:.2f}")
@@ -155,7 +156,7 @@ def simulate_record(source: Card | Record | str, duration: float | None = None, 
                     "lateral_parameters": list(flight.lateral_parameters),
                     "trim": {"airspeed_ms": float(trim.airspeed), "sink_rate_ms": float(trim.sink_rate),
                              "glide_ratio": float(trim.glide_ratio), "alpha_rad": float(trim.alpha)}},
-        "simulator": CONFIG["simulator"],
+        "simulator": settings("flightsim")["simulator"],
         # Without the wall-clock time: the same command and seed write the same bytes.
         "simulation_stats": _jsonable({k: v for k, v in traj.stats.items() if k != "wall_s"}),
     }

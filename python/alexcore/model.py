@@ -12,17 +12,15 @@ from __future__ import annotations
 import math
 import numbers
 import os
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from . import _core
+from .config import DATA_DIR, settings
 from .keys import check_keys, check_table, read_toml
 
-DATA_DIR = Path(__file__).parent / "data"
-KEYS = tomllib.loads((DATA_DIR / "model_keys.toml").read_text())
 
 
 class ModelFileError(ValueError):
@@ -105,7 +103,7 @@ class _Resolver:
         self.source = source
         self.frames = {"rig": (np.eye(3), np.zeros(3))}
         for name, spec in check_table(frames, f"{source}: [frames]", ModelFileError).items():
-            spec = keys(spec, KEYS["frame"], f"{source}: frames.{name}")
+            spec = keys(spec, settings("model_keys")["frame"], f"{source}: frames.{name}")
             R = rpy_matrix(np.radians(self._vec(spec.get("rpy_deg", [0, 0, 0]), f"frames.{name}.rpy_deg")))
             self.frames[name] = (R, self.point(spec.get("origin", [0, 0, 0]), f"frames.{name}.origin"))
 
@@ -122,21 +120,21 @@ class _Resolver:
 
     def point(self, spec, where) -> np.ndarray:
         if isinstance(spec, dict) and "lerp" in spec:   # P0 + s (P1 - P0)
-            keys(spec, KEYS["lerp"], f"{self.source}: {where}")
+            keys(spec, settings("model_keys")["lerp"], f"{self.source}: {where}")
             ends = spec["lerp"]
             if not (isinstance(ends, _SEQUENCE) and len(ends) == 2):
                 raise ModelFileError(f"{self.source}: {where}.lerp must be two points, got {ends!r}")
             p0, p1 = (self.point(x, f"{where}.lerp") for x in ends)
             return p0 + number(spec.get("s", 0.5), f"{self.source}: {where}.s") * (p1 - p0)
         if isinstance(spec, dict):
-            keys(spec, KEYS["point"], f"{self.source}: {where}")
+            keys(spec, settings("model_keys")["point"], f"{self.source}: {where}")
             R, o = self._frame(spec, where)
             return o + R @ self._vec(spec.get("p"), f"{where}.p")
         return self._vec(spec, where)
 
     def direction(self, spec, where) -> np.ndarray:
         if isinstance(spec, dict):
-            keys(spec, KEYS["direction"], f"{self.source}: {where}")
+            keys(spec, settings("model_keys")["direction"], f"{self.source}: {where}")
             return self._frame(spec, where)[0] @ self._vec(spec.get("d"), f"{where}.d")
         return self._vec(spec, where)
 
@@ -200,19 +198,19 @@ def load_model(path_or_dict, source: str | None = None) -> ModelDescription:
     else:
         source = str(path_or_dict)
         raw = read_toml(path_or_dict, ModelFileError, "model file")
-    keys(raw, KEYS["top"], f"{source}: top level")
+    keys(raw, settings("model_keys")["top"], f"{source}: top level")
     res = _Resolver(raw.get("frames", {}), source)
     bodies = tables(raw.get("body", []), f"{source}: [[body]]")
     if not bodies:
         raise ModelFileError(f"{source}: no [[body]] entries")
     builder = _core.ModelBuilder()
-    meta = keys(raw.get("model", {}), KEYS["model"], f"{source}: [model]")
+    meta = keys(raw.get("model", {}), settings("model_keys")["model"], f"{source}: [model]")
     if "gravity" in meta:
         builder.set_gravity(res._vec(meta["gravity"], "model.gravity"))
     design: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for k, b in enumerate(bodies):
         where = f"body[{k}]" + (f" '{b['name']}'" if isinstance(b.get("name"), str) else "")
-        keys(b, KEYS["body"], f"{source}: {where}")
+        keys(b, settings("model_keys")["body"], f"{source}: {where}")
         for key in ("name", "joint", "mass", "inertia"):
             if key not in b:
                 raise ModelFileError(f"{source}: {where} has no '{key}'")
@@ -246,7 +244,7 @@ def load_model(path_or_dict, source: str | None = None) -> ModelDescription:
     model = builder.build()
     sites = {}
     for name, s in check_table(raw.get("sites", {}), f"{source}: [sites]", ModelFileError).items():
-        s = keys(s, KEYS["site"], f"{source}: sites.{name}")
+        s = keys(s, settings("model_keys")["site"], f"{source}: sites.{name}")
         if s.get("body") == "world":
             sites[name] = Site(name, "world", res.point(s.get("p"), f"sites.{name}.p"))
             continue

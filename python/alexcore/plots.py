@@ -6,19 +6,18 @@ rows are drawn through their samples only, with the line broken at dropouts.
 """
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .atomic import atomic_outputs
-from .model import DATA_DIR
+from .config import settings
 
 if TYPE_CHECKING:
     from .records import Record
 
-FIGURES: dict[str, dict] = tomllib.loads((DATA_DIR / "plots.toml").read_text())
+FIGURES: dict[str, dict] = settings("plots")
 LINESTYLES = ["-", "--", ":", "-."]
 
 

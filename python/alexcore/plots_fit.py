@@ -8,12 +8,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .records import CHANNELS, CONFIG  # noqa: E402
+from .config import settings  # noqa: E402
+from .records import CHANNELS  # noqa: E402
 
 
 def _display(channel: str) -> tuple[str, float]:
     """The channel's label with its unit, and the factor from SI (data/records.toml [display])."""
-    shown = CONFIG["display"].get(CHANNELS.get(channel, {}).get("dimension"))
+    shown = settings("records")["display"].get(CHANNELS.get(channel, {}).get("dimension"))
     return (f"{channel} [{shown['unit']}]", shown.get("scale", 1.0)) if shown else (channel, 1.0)
 
 

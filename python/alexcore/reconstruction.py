@@ -13,7 +13,6 @@ import json
 import math
 import os
 import time
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,11 +20,11 @@ import numpy as np
 import pandas as pd
 
 from . import _core
+from .config import settings
 from ._core import ModelError
 from .atomic import atomic_outputs
 from .records import RecordError, read_record
 
-DEFAULTS_FILE = Path(__file__).with_name("data") / "reconstruction.toml"
 
 # Core input name -> the record's columns, in the core's order.
 CHANNELS = {
@@ -118,7 +117,7 @@ def _flatten(table: dict) -> dict:
 def reconstruction_options(noise_std: dict | None = None, **overrides) -> _core.ReconstructionOptions:
     """Options from data/reconstruction.toml, with the sensor noises of a
     record's `noise_std` and then keyword overrides (same names as the TOML)."""
-    values = _flatten(tomllib.loads(DEFAULTS_FILE.read_text()))
+    values = _flatten(settings("reconstruction"))
     for key, cols in CHANNELS.items():
         name = f"{key}_noise"
         values[name] = [float((noise_std or {}).get(c, d)) for c, d in zip(cols, values[name])]

@@ -14,7 +14,6 @@ import io
 import json
 import math
 import os
-import tomllib
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,10 +22,10 @@ import numpy as np
 import pandas as pd
 
 from .atomic import atomic_outputs
+from .config import settings
 from .keys import check_keys, check_name, closest, read_toml
 
-DATA_DIR = Path(__file__).parent / "data"
-CONFIG = tomllib.loads((DATA_DIR / "records.toml").read_text())
+CONFIG = settings("records")
 FORMAT = CONFIG["format"]
 REQUIRED = tuple(CONFIG["required"])
 CHANNELS: dict[str, dict] = CONFIG["channels"]

@@ -11,7 +11,6 @@ choices: docs/sensors.md; defaults: data/sensors.toml.
 from __future__ import annotations
 
 import copy
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -19,28 +18,28 @@ import pandas as pd
 
 from . import _core
 from ._core import ModelError
+from .config import settings
 from .camera import TRIM_X_M, TRIM_Y_M, Camera, markers_from_record_meta, rotation_rpy
 from .effects import EffectError, measurement_effects
 from .model import ModelDescription, _Resolver
 
-CONFIG = tomllib.loads((Path(__file__).parent / "data" / "sensors.toml").read_text())
 SENSOR_CHANNELS: tuple[str, ...] = tuple(_core.sensor_channel_names())
 _WRAPPED = ("phi", "psi", "psi_rel")   # angles in (-pi, pi]
 
 
 def record_meta_template() -> dict:
     """The sensor part of a record's JSON (format, rates, noise_std, camera, markers): a fresh copy."""
-    return copy.deepcopy(CONFIG["meta"])
+    return copy.deepcopy(settings("sensors")["meta"])
 
 
 def meta_for_channels(record_meta: dict, channels) -> dict:
     """A record's JSON for the sensor model of `channels`: a record without video (no camera or
     marker layout) gets the built-in camera when no video channel is among them, since the sensor
     model always has a camera; its channels are then never read."""
-    video = set(CONFIG["dropouts"]["channels"])
+    video = set(settings("sensors")["dropouts"]["channels"])
     if set(channels) & video or (isinstance(record_meta.get("camera"), dict) and record_meta.get("markers_canopy_m")):
         return record_meta
-    template = CONFIG["meta"]
+    template = settings("sensors")["meta"]
     return {**record_meta, "camera": copy.deepcopy(template["camera"]),
             "markers_canopy_m": copy.deepcopy(template["markers_canopy_m"])}
 
@@ -60,7 +59,7 @@ def sensor_config(desc, record_meta: dict, effects=(), gps_origin=(0.0, 0.0, 0.0
     meta (camera, markers: the calibrated values) and the measurement effects among ``effects``
     (as parse_effects; process effects are passed by). A bad effect raises ModelError."""
     tree: ModelDescription = getattr(desc, "tree", desc)
-    names = CONFIG["bodies"]
+    names = settings("sensors")["bodies"]
     cfg = _core.SensorConfig()
     cfg.capsule = tree.model.body_index(names["capsule"])
     cfg.canopy = tree.model.body_index(names["canopy"])
@@ -105,7 +104,7 @@ def measure_trajectory(desc, q, v, vdot, record_meta: dict, effects=(), gps_orig
 def video_dropouts(duration_s: float, rng: np.random.Generator) -> list[tuple[float, float]]:
     """Dropout intervals [start, end) in record time: a count per data/sensors.toml [dropouts],
     one in each of that many equal slots of the record."""
-    d = CONFIG["dropouts"]
+    d = settings("sensors")["dropouts"]
     scale = duration_s / d["per_seconds"]
     lo, hi = round(d["min_count"] * scale), round(d["max_count"] * scale)
     n = int(rng.integers(lo, hi + 1)) if hi > 0 else 0
@@ -151,7 +150,7 @@ def sensor_table(desc, traj_t, q, v, vdot, record_meta: dict, effects=(), seed: 
     dropouts = video_dropouts(duration, rng)
     for start, end in dropouts:
         hit = (t - t[0] >= start) & (t - t[0] < end)
-        for name in CONFIG["dropouts"]["channels"]:
+        for name in settings("sensors")["dropouts"]["channels"]:
             cols[name][hit] = np.nan
     df = pd.DataFrame({"t": t, **cols})
     df.attrs["video_dropouts"] = [(t[0] + a, t[0] + b) for a, b in dropouts]

@@ -13,9 +13,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .fitting import CONFIG, FlightFit, _records, fit_records
+from .config import settings
+from .fitting import FlightFit, _records, fit_records
 
-SETTINGS = CONFIG["structure_check"]
+SETTINGS = settings("fitting")["structure_check"]
 
 
 @dataclass

@@ -16,7 +16,6 @@ import io
 import math
 import multiprocessing
 import time
-import tomllib
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,11 +25,10 @@ import pandas as pd
 
 from .atomic import atomic_outputs
 from .cards import load_card
+from .config import settings
 from .interrupts import ignore_sigint
 from .parallel import worker_processes
-from .records import DATA_DIR
 
-CONFIG = tomllib.loads((DATA_DIR / "studies.toml").read_text())
 STUDIES = ("switches", "doubling", "rigid")
 NOMINAL = "nominal"
 RIGID = "rigid"
@@ -84,7 +82,7 @@ def fly(job: dict) -> Run:
     from .flight import Flight
     started = time.perf_counter()
     card = load_card(job["card"])
-    t = np.arange(int(round(card.duration_s * CONFIG["rate_hz"])) + 1) / CONFIG["rate_hz"]
+    t = np.arange(int(round(card.duration_s * settings("studies")["rate_hz"])) + 1) / settings("studies")["rate_hz"]
     dl, dr = card.inputs(t)
     try:
         flight = Flight.build(params=job["params"], rigid=job["rigid"])
@@ -94,10 +92,10 @@ def fly(job: dict) -> Run:
         psi = capsule_heading(traj.q)
     except (ValueError, RuntimeError) as e:   # ModelError, SimulationError
         nan = np.full(t.size, np.nan)
-        return Run(job["label"], t, {c: nan for c in CONFIG["channels"]}, nan, nan,
+        return Run(job["label"], t, {c: nan for c in settings("studies")["channels"]}, nan, nan,
                    time.perf_counter() - started, f"{type(e).__name__}: {e}")
     heading = np.unwrap(psi) - psi[0]
-    channels = {c: rel[c] - rel[c][0] for c in CONFIG["channels"]}
+    channels = {c: rel[c] - rel[c][0] for c in settings("studies")["channels"]}
     return Run(job["label"], np.asarray(traj.t), channels, heading, np.gradient(heading, np.asarray(traj.t)),
                time.perf_counter() - started)
 
@@ -129,11 +127,11 @@ def _rms(x: np.ndarray) -> float:
 
 
 def _job(label, params=None, rigid=False, card=None):
-    return {"label": label, "params": params or {}, "rigid": rigid, "card": card or CONFIG["card"]}
+    return {"label": label, "params": params or {}, "rigid": rigid, "card": card or settings("studies")["card"]}
 
 
 def switch_names(parameters: dict) -> list[str]:
-    names = CONFIG["switches"]["names"]
+    names = settings("studies")["switches"]["names"]
     missing = [n for n in names if n not in parameters]
     if missing:
         known = [n for n in parameters if n.startswith("sw_")]
@@ -145,7 +143,7 @@ def switch_names(parameters: dict) -> list[str]:
 def doubling_names(parameters: dict, lateral: list[str]) -> list[str]:
     """The parameters to double: lateral then longitudinal, those that exist and are non-zero
     (doubling 0 changes nothing)."""
-    names = list(dict.fromkeys([*lateral, *CONFIG["doubling"]["longitudinal"]]))
+    names = list(dict.fromkeys([*lateral, *settings("studies")["doubling"]["longitudinal"]]))
     missing = [n for n in names if n not in parameters]
     if missing:
         raise ValueError(f"studies.toml: doubling names unknown parameter(s) {', '.join(missing)}")
@@ -192,9 +190,9 @@ def doubling_table(runs: dict[str, Run], parameters: dict, names: list[str]) -> 
     for n in names:
         r = runs[f"2x {n}"]
         row = {"parameter": n, "nominal": parameters[n]}
-        for c in CONFIG["channels"]:
+        for c in settings("studies")["channels"]:
             row[f"d_{c}"] = _rms(r.channels[c] - nom[c]) / _rms(nom[c])
-        row["score"] = float(np.mean([row[f"d_{c}"] for c in CONFIG["channels"]]))
+        row["score"] = float(np.mean([row[f"d_{c}"] for c in settings("studies")["channels"]]))
         row["error"] = r.error or ""
         rows.append(row)
     table = pd.DataFrame(rows).sort_values("score", ascending=False, na_position="last", kind="stable")
@@ -217,7 +215,7 @@ def rigid_table(runs: dict[str, Run], card) -> pd.DataFrame:
     half of the hold, settling time after the release (|r - r_end| stays within settle_band x peak),
     heading change at the end."""
     on, hold_end, off = _pulse_times(card)
-    band = CONFIG["rigid"]["settle_band"]
+    band = settings("studies")["rigid"]["settle_band"]
     rows = []
     for label, model in ((NOMINAL, "flexible"), (RIGID, "rigid")):
         r = runs[label]
@@ -302,8 +300,8 @@ def plot_switches(runs: dict[str, Run], table: pd.DataFrame, path: Path) -> Path
 def plot_doubling(table: pd.DataFrame, path: Path) -> Path:
     fig, (ax,) = _figure(1, height=0.28 * len(table) + 1.0)
     y = np.arange(len(table))
-    width = 0.8 / len(CONFIG["channels"])
-    for k, c in enumerate(CONFIG["channels"]):
+    width = 0.8 / len(settings("studies")["channels"])
+    for k, c in enumerate(settings("studies")["channels"]):
         ax.barh(y + (k - 1) * width, table[f"d_{c}"].fillna(0.0), height=width, label=c, color=f"C{k}")
     ax.set_yticks(y, table["parameter"])
     ax.invert_yaxis()
@@ -346,7 +344,7 @@ def run_study(which: str | list[str], out_dir, workers: int | None = None, progr
     parameters, lateral = dict(nominal.parameters), list(nominal.lateral_parameters)
     jobs = study_jobs(which, parameters, lateral)
     workers = worker_processes(workers, len(jobs))
-    say(f"study {', '.join(which)}: {len(jobs)} flights of card '{CONFIG['card']}' on {workers} worker(s)")
+    say(f"study {', '.join(which)}: {len(jobs)} flights of card '{settings('studies')['card']}' on {workers} worker(s)")
     runs = run_flights(jobs, workers, say)
     if runs[NOMINAL].error:
         raise RuntimeError(f"study: the nominal flight failed: {runs[NOMINAL].error}")
@@ -358,7 +356,7 @@ def run_study(which: str | list[str], out_dir, workers: int | None = None, progr
         tables["doubling"] = table = doubling_table(runs, parameters, doubling_names(parameters, lateral))
         plot_doubling(table, out / "doubling.png")
     if "rigid" in which:
-        tables["rigid"] = table = rigid_table(runs, load_card(CONFIG["card"]))
+        tables["rigid"] = table = rigid_table(runs, load_card(settings("studies")["card"]))
         plot_rigid(runs, out / "rigid.png")
     for name, table in tables.items():
         _write_table(table, out, name)

@@ -9,7 +9,8 @@ import numpy as np
 
 from . import _core
 from .keys import check_table
-from .model import DATA_DIR, KEYS, ModelDescription, ModelFileError, _Resolver, keys, load_model, number, tables, text
+from .config import DATA_DIR, settings
+from .model import ModelDescription, ModelFileError, _Resolver, keys, load_model, number, tables, text
 
 
 @dataclass
@@ -148,13 +149,13 @@ def _numbers(value, where: str) -> np.ndarray:
 def _element_keys(entry: dict, table: str, where: str, src: str) -> None:
     """A [[constraint]] or [[force]] entry: its type known and its keys those of that type
     (data/model_keys.toml; a parafoil_aero force also takes the aerodynamic coefficients)."""
-    kinds = {k: v for k, v in KEYS[table].items() if k != "common"}
+    kinds = {k: v for k, v in settings("model_keys")[table].items() if k != "common"}
     kind = entry.get("type")
     if not isinstance(kind, str) or kind not in kinds:
         raise ModelFileError(f"{src}: {where}: unknown {table} type {kind!r} ({', '.join(kinds)})")
     extra = list(_core.parafoil_parameter_names()) if kind == "parafoil_aero" else []
-    keys(entry, KEYS[table]["common"] + kinds[kind] + extra, f"{src}: {where} ({kind})")
-    spec = KEYS["element_names"]
+    keys(entry, settings("model_keys")[table]["common"] + kinds[kind] + extra, f"{src}: {where} ({kind})")
+    spec = settings("model_keys")["element_names"]
     for key in spec["name"]:
         if key in entry:
             text(entry[key], f"{src}: {where}.{key}")
@@ -174,7 +175,7 @@ def load_system(path_or_dict=None, source: str | None = None) -> SystemDescripti
     for name, value in check_table(raw.get("parameters", {}), f"{src}: [parameters]", ModelFileError).items():
         sys.add_parameter(name, number(value, f"{src}: parameters.{name}"))
     params = set(sys.parameter_names)
-    names = keys(raw.get("inputs", {}), KEYS["inputs"], f"{src}: [inputs]").get("names", [])
+    names = keys(raw.get("inputs", {}), settings("model_keys")["inputs"], f"{src}: [inputs]").get("names", [])
     for name in _strings(names, f"{src}: inputs.names"):
         sys.add_input(name)
     desc = SystemDescription(tree, sys)
@@ -232,7 +233,7 @@ def load_system(path_or_dict=None, source: str | None = None) -> SystemDescripti
                                   stiffness=val("stiffness"), damping=val("damping"), q_ref=val("q_ref")), where)
         elif kind == "point_spring_damper":
             e = dict(type=kind, name=f.get("name", where), **two_sites(f, where))
-            curve = keys(f.get("curve", {}), KEYS["curve"], f"{src}: {where}.curve")
+            curve = keys(f.get("curve", {}), settings("model_keys")["curve"], f"{src}: {where}.curve")
             e.update(stiffness=val("stiffness"), damping=val("damping"),
                      rest_length=_value(f.get("rest_length", e["design_length"]), params, f"{where}.rest_length", src),
                      tension_only=_flag(f, "tension_only", False, f"{src}: {where}"),
@@ -261,7 +262,7 @@ def load_system(path_or_dict=None, source: str | None = None) -> SystemDescripti
             desc.add(e, where)
         else:
             raise ModelFileError(f"{src}: {where}: unknown force type {kind!r}")
-    act = keys(raw.get("actuator", {}), KEYS["actuator"], f"{src}: [actuator]")
+    act = keys(raw.get("actuator", {}), settings("model_keys")["actuator"], f"{src}: [actuator]")
     if _flag(act, "enabled", False, f"{src}: actuator"):
         aval = lambda key: _value(act.get(key, 0.0), params, f"actuator.{key}", src)
         try:

@@ -8,12 +8,12 @@ import warnings
 
 import numpy as np
 
+from ..config import settings
 from ..records import RecordError
-from ..sensors import CONFIG as SENSOR_CONFIG
 from ..sensors import SENSOR_CHANNELS
 from .settings import ALL_EFFECTS, CONFIG
 
-VIDEO_CHANNELS = tuple(SENSOR_CONFIG["dropouts"]["channels"])
+VIDEO_CHANNELS = tuple(settings("sensors")["dropouts"]["channels"])
 
 
 class ChannelWarning(UserWarning):

@@ -1,12 +1,10 @@
-"""The diagnosis settings (data/diagnosis.toml), read once."""
+"""The diagnosis settings (data/diagnosis.toml)."""
 from __future__ import annotations
 
-import tomllib
-
 from ..effects import LIBRARY
-from ..model import DATA_DIR
+from ..config import settings
 
-CONFIG = tomllib.loads((DATA_DIR / "diagnosis.toml").read_text())
+CONFIG = settings("diagnosis")
 # The candidates are the registry's effects (data/effects.toml), in the order their bootstrap
 # seeds were drawn; diagnosis.toml holds only how each is fitted.
 ALL_EFFECTS = list(CONFIG["candidates"])
