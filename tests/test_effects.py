@@ -157,5 +157,7 @@ def test_a_patch_path_the_model_file_lacks_is_named():
 
 
 def test_the_diagnosis_candidates_are_the_registrys_effects():
+    """Every effect is a candidate (the dev records have a pair for each); the loader refuses a
+    candidate that is not in the registry."""
     from alexcore.diagnosis.settings import ALL_EFFECTS
     assert sorted(ALL_EFFECTS) == sorted(effect_library())

@@ -1,14 +1,13 @@
 """The diagnosis settings (data/diagnosis.toml)."""
 from __future__ import annotations
 
-from ..effects import LIBRARY
 from ..config import settings
+from ..effects import LIBRARY
 
 CONFIG = settings("diagnosis")
-# The candidates are the registry's effects (data/effects.toml), in the order their bootstrap
-# seeds were drawn; diagnosis.toml holds only how each is fitted.
+# The candidates are effects of the registry (data/effects.toml), in the order their bootstrap
+# seeds are drawn; diagnosis.toml holds only how each is fitted.
 ALL_EFFECTS = list(CONFIG["candidates"])
-if set(ALL_EFFECTS) != set(LIBRARY):
-    raise ValueError(f"data/diagnosis.toml: [candidates] must be the effects of data/effects.toml "
-                     f"(missing: {', '.join(sorted(set(LIBRARY) - set(ALL_EFFECTS))) or 'none'}; "
-                     f"unknown: {', '.join(sorted(set(ALL_EFFECTS) - set(LIBRARY))) or 'none'})")
+if unknown := [name for name in ALL_EFFECTS if name not in LIBRARY]:
+    raise ValueError(f"data/diagnosis.toml: [candidates.{unknown[0]}] is not an effect of data/effects.toml "
+                     f"(known: {', '.join(LIBRARY)})")
