@@ -1,9 +1,13 @@
-"""The diagnosis settings (data/diagnosis.toml), read once."""
+"""The diagnosis settings (data/diagnosis.toml)."""
 from __future__ import annotations
 
-import tomllib
+from ..config import settings
+from ..effects import LIBRARY
 
-from ..model import DATA_DIR
-
-CONFIG = tomllib.loads((DATA_DIR / "diagnosis.toml").read_text())
+CONFIG = settings("diagnosis")
+# The candidates are effects of the registry (data/effects.toml), in the order their bootstrap
+# seeds are drawn; diagnosis.toml holds only how each is fitted.
 ALL_EFFECTS = list(CONFIG["candidates"])
+if unknown := [name for name in ALL_EFFECTS if name not in LIBRARY]:
+    raise ValueError(f"data/diagnosis.toml: [candidates.{unknown[0]}] is not an effect of data/effects.toml "
+                     f"(known: {', '.join(LIBRARY)})")
