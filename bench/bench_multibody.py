@@ -17,8 +17,8 @@ in this one run:
 2. C++ level: the Google Benchmark executables build/bench/bench_multibody
    (alexcore) and build/bench/bench_pinocchio (Pinocchio's C++ library from
    the pip package, on the model Pinocchio's Python bindings run), same state,
-   median of 5 repetitions of CPU time. Without bench_pinocchio, alexcore's
-   C++ is divided by Pinocchio's Python-level time instead, labelled so
+   median of 5 repetitions of CPU time, the best of 3 alternating runs of the two.
+   Without bench_pinocchio, alexcore's C++ is divided by Pinocchio's Python-level time instead, labelled so
    (that ratio favours alexcore by Pinocchio's binding overhead).
 
 Prints one line per algorithm with the ratios alexcore / Pinocchio; the
@@ -98,6 +98,7 @@ def main(argv=None) -> int:
     p.add_argument("--out", type=Path, default=None, help="where to write the model and state files")
     p.add_argument("--number", type=int, default=20000, help="calls per timing loop")
     p.add_argument("--repeats", type=int, default=7, help="timing loops per library (best is kept)")
+    p.add_argument("--cpp-rounds", type=int, default=3, help="alternate runs of the two C++ benchmarks")
     p.add_argument("--seed", type=int, default=0)
     args = p.parse_args(argv)
 
@@ -129,8 +130,14 @@ def main(argv=None) -> int:
         py[name] = (min(t_ac), min(t_pin))
         print(f"  timed {name}", file=sys.stderr)
 
-    cpp = cpp_times(args.exe, model_file, state_file) if args.exe.exists() else {}
-    pin_cpp = cpp_times(args.pin_exe, pin_file, state_file) if args.pin_exe.exists() else {}
+    # The two C++ executables alternately, the best median of each kept: a load change during
+    # the run then hits both alike.
+    cpp, pin_cpp = {}, {}
+    for _ in range(args.cpp_rounds):
+        for exe, files, best in ((args.exe, model_file, cpp), (args.pin_exe, pin_file, pin_cpp)):
+            if exe.exists():
+                for name, timing in cpp_times(exe, files, state_file).items():
+                    best[name] = min(best.get(name, timing), timing)
     for exe, res in ((args.exe, cpp), (args.pin_exe, pin_cpp)):
         if not res:
             print(f"(no C++ benchmark at {exe}: build with -DALEXCORE_BENCH=ON)", file=sys.stderr)
@@ -147,7 +154,8 @@ def main(argv=None) -> int:
         print(line)
     print("ratio py: alexcore / Pinocchio, both called from Python (loop of N calls, best of R, interleaved).")
     if pin_cpp:
-        print("ratio C++: alexcore / Pinocchio, both C++ Google Benchmark (CPU time, median of 5).")
+        print(f"ratio C++: alexcore / Pinocchio, both C++ Google Benchmark (CPU time, median of 5, best of "
+              f"{args.cpp_rounds} alternating runs).")
     else:
         print("C++/pin py: alexcore's C++ benchmark / Pinocchio called from Python: Pinocchio's binding overhead"
               " is in the denominator only, so this flatters alexcore.")
