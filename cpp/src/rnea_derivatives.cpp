@@ -39,27 +39,30 @@ void column_derivatives(Data& data, int c, const Motion& ov, const Motion& ov_pa
 // universal joint), whose subtree spans the ns columns from c0; Y, dY and of
 // are the subtree's composite inertia, its variation and its force.
 void backward_columns(Data& data, const Matrix6& Y, const Matrix6& dY, const Force& of, int c0, int nc, int ns) {
+  // lazyProduct: every product here has an inner dimension of 6, below where
+  // Eigen's blocked (packing) kernel pays off.
   const int below = c0 + nc, nb = ns - nc;
   const auto Jc = data.J.middleCols(c0, nc);
   data.tau.segment(c0, nc).noalias() = Jc.transpose() * of;
-  data.dFda.middleCols(c0, nc).noalias() = Y * Jc;
-  data.M.block(c0, c0, nc, ns).noalias() = Jc.transpose() * data.dFda.middleCols(c0, ns);
+  data.dFda.middleCols(c0, nc).noalias() = Y.lazyProduct(Jc);
+  data.M.block(c0, c0, nc, ns).noalias() = Jc.transpose().lazyProduct(data.dFda.middleCols(c0, ns));
 
-  data.dFdq.middleCols(c0, nc).noalias() = Y * data.dAdq.middleCols(c0, nc) + dY * data.dVdq.middleCols(c0, nc);
-  data.dYtJ.middleCols(c0, nc).noalias() = dY.transpose() * Jc;
+  data.dFdq.middleCols(c0, nc).noalias() =
+      Y.lazyProduct(data.dAdq.middleCols(c0, nc)) + dY.lazyProduct(data.dVdq.middleCols(c0, nc));
+  data.dYtJ.middleCols(c0, nc).noalias() = dY.transpose().lazyProduct(Jc);
   // Rows below, these columns: the subtree below moves as a rigid body with q_c.
   data.dtau_dq.block(below, c0, nb, nc).noalias() =
-      data.dFda.middleCols(below, nb).transpose() * data.dAdq.middleCols(c0, nc) +
-      data.dYtJ.middleCols(below, nb).transpose() * data.dVdq.middleCols(c0, nc);
-  data.dtau_dq.block(c0, c0, nc, ns).noalias() = Jc.transpose() * data.dFdq.middleCols(c0, ns);
+      data.dFda.middleCols(below, nb).transpose().lazyProduct(data.dAdq.middleCols(c0, nc)) +
+      data.dYtJ.middleCols(below, nb).transpose().lazyProduct(data.dVdq.middleCols(c0, nc));
+  data.dtau_dq.block(c0, c0, nc, ns).noalias() = Jc.transpose().lazyProduct(data.dFdq.middleCols(c0, ns));
   // For the columns above: the subtree's force turns with q_c.
   for (int c = c0; c < below; ++c) data.dFdq.col(c) += cross_force(data.J.col(c), of);
 
-  data.dFdv.middleCols(c0, nc).noalias() = dY * Jc + Y * data.dAdv.middleCols(c0, nc);
+  data.dFdv.middleCols(c0, nc).noalias() = dY.lazyProduct(Jc) + Y.lazyProduct(data.dAdv.middleCols(c0, nc));
   data.dtau_dv.block(below, c0, nb, nc).noalias() =
-      data.dFda.middleCols(below, nb).transpose() * data.dAdv.middleCols(c0, nc) +
-      data.dYtJ.middleCols(below, nb).transpose() * Jc;
-  data.dtau_dv.block(c0, c0, nc, ns).noalias() = Jc.transpose() * data.dFdv.middleCols(c0, ns);
+      data.dFda.middleCols(below, nb).transpose().lazyProduct(data.dAdv.middleCols(c0, nc)) +
+      data.dYtJ.middleCols(below, nb).transpose().lazyProduct(Jc);
+  data.dtau_dv.block(c0, c0, nc, ns).noalias() = Jc.transpose().lazyProduct(data.dFdv.middleCols(c0, ns));
 }
 }  // namespace
 
@@ -80,9 +83,10 @@ void rnea_derivatives(const Model& model, Data& data, const VectorX& q, const Ve
     data.oh[i] = Y * ov;
     data.of[i] = Y * data.oa_gf[i] + cross_force(ov, data.oh[i]);
     if (fext) data.of[i] -= oMi.act_force((*fext)[i]);
-    const Matrix6 vx = motion_cross_matrix(ov);
-    // d(Y v)/dt along ov, plus the momentum term of v x* (Y v).
-    data.doYcrb[i] = -vx.transpose() * Y - Y * vx + momentum_cross_matrix(data.oh[i]);
+    // d(Y v)/dt along ov (ov x* Y - Y ov x = -A - A^T, A = (ov x)^T Y, Y symmetric), plus the
+    // momentum term of v x* (Y v).
+    const Matrix6 A = motion_cross_matrix(ov).transpose() * Y;
+    data.doYcrb[i] = momentum_cross_matrix(data.oh[i]) - A - A.transpose();
 
     // Per column: the frame it moves and that frame's parent motion. A universal
     // joint is a chain of two hinges through a massless middle frame: its first
