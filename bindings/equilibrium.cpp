@@ -1,6 +1,7 @@
 #include <nanobind/eigen/dense.h>
 #include <nanobind/stl/vector.h>
 
+#include "alexcore/aerodynamics.hpp"
 #include "alexcore/equilibrium.hpp"
 #include "bindings.hpp"
 
@@ -8,17 +9,38 @@ namespace nb = nanobind;
 using namespace nb::literals;
 using namespace alexcore;
 
+namespace {
+nb::dict steady_state_dict(const SteadyState& st) {
+  nb::dict d;
+  d["q"] = st.q; d["v"] = st.v; d["lambda"] = st.lambda; d["residual"] = st.residual; d["iterations"] = st.iterations;
+  return d;
+}
+}  // namespace
+
 void bind_equilibrium(nb::module_& m) {
   m.def("solve_steady_state", [](const System& s, const VectorX& p, const InputTable& in, const VectorX& q, const VectorX& v,
                                  std::vector<int> free_q, std::vector<int> free_v, double t, double tol, int max_iterations) {
     SteadyStateProblem pb{q, v, std::move(free_q), std::move(free_v), t, tol, max_iterations};
-    const SteadyState st = solve_steady_state(s, p, in, pb);
-    nb::dict d;
-    d["q"] = st.q; d["v"] = st.v; d["lambda"] = st.lambda; d["residual"] = st.residual; d["iterations"] = st.iterations;
-    return d;
+    return steady_state_dict(solve_steady_state(s, p, in, pb));
   }, "system"_a, "params"_a, "inputs"_a, "q"_a, "v"_a, "free_q"_a = std::vector<int>(), "free_v"_a = std::vector<int>(),
      "t"_a = 0.0, "tol"_a = 1e-10, "max_iterations"_a = 100,
      "Steady state (v' = 0, g = 0, G v = 0) by Levenberg-Marquardt over the free unknowns and lambda.");
+  m.def("glide_trim", [](const System& s, const VectorX& p, const InputTable& in, const VectorX& q, const VectorX& v,
+                         double t, int max_iterations) {
+    return steady_state_dict(glide_trim(s, p, in, q, v, t, max_iterations));
+  }, "system"_a, "params"_a, "inputs"_a, "q"_a, "v"_a, "t"_a = 0.0, "max_iterations"_a = 200,
+     "Glide trim: the steady state with the root's position and yaw held, its linear velocity, the rest of its "
+     "attitude and the internal geometry free.");
+  m.def("air_data", [](const System& s, const VectorX& p, const InputTable& in, double t, const VectorX& q,
+                       const VectorX& v) {
+    const ParafoilAerodynamics::AirData a = canopy_air_data(s, p, in, t, q, v);
+    nb::dict d;
+    d["V"] = a.V; d["alpha"] = a.alpha; d["beta"] = a.beta; d["qbar"] = a.qbar; d["rho"] = a.rho;
+    d["delta_s"] = a.delta_s; d["delta_a"] = a.delta_a; d["rates"] = a.rates; d["va"] = a.va; d["wind"] = a.wind;
+    return d;
+  }, "system"_a, "params"_a, "inputs"_a, "t"_a, "q"_a, "v"_a,
+     "The canopy's air data: airspeed V, alpha, beta [rad], qbar, rho, delta_s, delta_a, rates and air velocity va "
+     "(canopy axes), wind (world).");
   m.def("linearize", [](const System& s, const VectorX& p, const InputTable& in, double t, const VectorX& q, const VectorX& v) {
     const Linearization lin = linearize(s, p, in, t, q, v);
     nb::dict d;

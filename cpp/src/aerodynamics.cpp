@@ -59,6 +59,21 @@ ParafoilAerodynamics::AirData ParafoilAerodynamics::air_data(const Model&, const
   return a;
 }
 
+ParafoilAerodynamics::AirData canopy_air_data(const System& sys, const VectorX& p, const InputTable& inputs,
+                                              double t, const VectorX& q, const VectorX& v) {
+  for (const auto& e : sys.forces) {
+    const auto* aero = dynamic_cast<const ParafoilAerodynamics*>(e.get());
+    if (!aero) continue;
+    Data data(sys.model);
+    forward_kinematics(sys.model, data, q, v);
+    const VectorX z = steady_aux(sys, inputs, p, t);
+    VectorX u;
+    effective_inputs(sys, inputs, p, t, z.data(), u);
+    return aero->air_data(sys.model, ForceContext{t, q, v, u, p, data, nullptr});
+  }
+  throw ModelError("the system has no parafoil aerodynamics element, so no air data");
+}
+
 void ParafoilAerodynamics::apply(const Model& model, const ForceContext& x, std::vector<Force>& fext,
                                  VectorX&) const {
   const Data& d = x.data;

@@ -230,4 +230,18 @@ Linearization linearize(const System& sys, const VectorX& p, const InputTable& i
   return lin;
 }
 
+SteadyState glide_trim(const System& sys, const VectorX& p, const InputTable& inputs, const VectorX& q,
+                       const VectorX& v, double t, int max_iterations) {
+  SteadyStateProblem pb;
+  pb.q = q;
+  pb.v = v;
+  for (int i = 0; i < sys.model.nv; ++i)
+    if (i > 2 && i != 5) pb.free_q.push_back(i);  // the root's position (0-2) and yaw (5) held
+  pb.free_v = {0, 1, 2};
+  pb.t = t;
+  pb.tol = 1e-8;
+  pb.max_iterations = max_iterations;
+  return solve_steady_state(sys, p, inputs, pb);
+}
+
 }  // namespace alexcore

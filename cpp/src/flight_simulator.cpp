@@ -25,19 +25,8 @@ FlightOutputSimulator::FlightOutputSimulator(FlightRecordSetup setup) : s_(std::
 
 State FlightOutputSimulator::initial_state(const VectorX& p) const {
   if (!s_.retrim) return s_.x0;
-  const Model& m = s_.system->model;
-  // Glide trim: the root's position and yaw held, its linear velocity, the
-  // rest of its attitude and the internal geometry free.
-  SteadyStateProblem pb;
-  pb.q = s_.x0.q;
-  pb.v = s_.x0.v;
-  for (int i = 0; i < m.nv; ++i)
-    if (i > 2 && i != 5) pb.free_q.push_back(i);
-  pb.free_v = {0, 1, 2};
-  pb.t = s_.t_out[0];
-  pb.tol = 1e-8;
-  pb.max_iterations = 60;
-  const SteadyState st = solve_steady_state(*s_.system, p, s_.inputs, pb);
+  // Retrims start from a trimmed state: a few iterations converge, many mean no trim.
+  const SteadyState st = glide_trim(*s_.system, p, s_.inputs, s_.x0.q, s_.x0.v, s_.t_out[0], 60);
   return State{st.q, st.v, VectorX()};
 }
 

@@ -305,7 +305,9 @@ void initial_sensitivities(const System& sys, const DaeLayout& L, const VectorX&
       State x = x0;
       if (!req.initial.empty()) {
         const State& d = req.initial[k];
-        if (d.q.size()) x.q += s * d.q;
+        // Back onto the unit quaternions: a large dq0/dp (a trim that turns fast with p) leaves
+        // them by (s |dq|)^2 / 2, the same for +s and -s, so the central difference keeps it out.
+        if (d.q.size()) x.q = normalize(sys.model, x.q + s * d.q);
         if (d.v.size()) x.v += s * d.v;
         if (d.z.size() && x.z.size()) x.z += s * d.z;
       }

@@ -214,8 +214,7 @@ class Flight:
         q0[:3] = position
         v0 = np.zeros(m.nv)
         v0[:3] = [9.6, 0.0, 4.8]
-        free_q = [i for i in range(m.nv) if i not in (0, 1, 2, 5)]   # root position and yaw held
-        st = _core.solve_steady_state(self.system, p, inputs, q0, v0, free_q, [0, 1, 2], 0.0, 1e-8, 200)
+        st = _core.glide_trim(self.system, p, inputs, q0, v0)
         q = _rotate_heading(st["q"], heading - _heading(st["q"]))
         return self._trim_report(q, st["v"], p, inputs, delta_l, delta_r)
 
@@ -227,17 +226,11 @@ class Flight:
         v_world = R0 @ v[:3]
         can = m.body_index("canopy")
         cg = self.description.tree.site("canopy_cg").p
-        v_can = _core.point_velocity(d, can, cg)
-        names = list(self.system.parameter_names)
-        wind_speed, wind_from = p[names.index("steady_wind.speed_ms")], math.radians(p[names.index("steady_wind.from_deg")])
-        wind = -wind_speed * np.array([math.cos(wind_from), math.sin(wind_from), 0.0]) + np.array(
-            [p[names.index("steady_wind.north_ms")], p[names.index("steady_wind.east_ms")], 0.0])
-        Rc, _ = d.oMi[can]
-        va = Rc.T @ (v_can - wind)
+        air = _core.air_data(self.system, p, inputs, 0.0, q, v)
         hs = float(np.hypot(*v_world[:2]))
         rel = R0.T @ (_core.point_position(d, can, cg) - p0)
-        return TrimState(q=q, v=v, airspeed=float(np.linalg.norm(va)), horizontal_speed=hs, sink_rate=float(v_world[2]),
-                         glide_ratio=hs / float(v_world[2]), alpha=float(math.atan2(va[2], va[0])),
+        return TrimState(q=q, v=v, airspeed=float(air["V"]), horizontal_speed=hs, sink_rate=float(v_world[2]),
+                         glide_ratio=hs / float(v_world[2]), alpha=float(air["alpha"]),
                          relative_position=rel, delta_l=delta_l, delta_r=delta_r)
 
     # Simulation ---------------------------------------------------------

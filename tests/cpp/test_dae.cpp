@@ -19,6 +19,18 @@ Inertia box(double mass) {
   return I;
 }
 
+// A spring-damper from the world origin to a point of body 0.
+std::shared_ptr<PointSpringDamper> spring_to_body0(const Vector3& point, double k, double c, double length) {
+  auto spring = std::make_shared<PointSpringDamper>();
+  spring->body_a = -1;
+  spring->body_b = 0;
+  spring->b = point;
+  spring->stiffness.value = k;
+  spring->damping.value = c;
+  spring->rest_length.value = length;
+  return spring;
+}
+
 // A free base carrying a spherical pendulum and a revolute link whose tips
 // are tied together: two loops' worth of rows (coincident + distance).
 System loop_system() {
@@ -33,14 +45,7 @@ System loop_system() {
   tie.parts.push_back({PrimitiveType::Coincident, 1, 2, Vector3(0.4, 0, -0.6), Vector3(0, 0, -0.6), 0.0});
   tie.parts.push_back({PrimitiveType::Distance, 0, 1, Vector3(0.2, 0.1, 0), Vector3(0, 0, -0.3), 0.9});
   sys.constraints.push_back(tie);
-  auto spring = std::make_shared<PointSpringDamper>();
-  spring->body_a = -1;
-  spring->body_b = 0;
-  spring->b = Vector3(0.1, 0.2, 0.3);
-  spring->stiffness.value = 500.0;
-  spring->damping.value = 20.0;
-  spring->rest_length.value = 0.3;
-  sys.forces.push_back(spring);
+  sys.forces.push_back(spring_to_body0(Vector3(0.1, 0.2, 0.3), 500.0, 20.0, 0.3));
   auto hinge = std::make_shared<JointSpringDamper>();
   hinge->body = 2;
   hinge->stiffness.value = 40.0;
@@ -131,4 +136,30 @@ TEST(Simulate, StopsOnAnInputKinkAfterALongRest) {
   // The body origin's x velocity after the impulse: that of the centre of
   // mass, 1.25 m/s, to within the spin the off-centre pull gives it.
   EXPECT_NEAR(tr.v(1, 0), 2.5 / 2.0, 0.05);
+}
+
+TEST(Simulate, InitialSensitivityAlongAFastTurningTrimStaysOnTheUnitQuaternions) {
+  // dq0/dp of 2000 in a quaternion coordinate (a trim attitude that turns fast with the
+  // parameter): the difference step of the initial sensitivities moves that coordinate by
+  // 2e-3 and the quaternion off the unit sphere by 2e-6, which consistent_state refused
+  // (fitted wind plus riser stiffness on a dev record).
+  ModelBuilder b;
+  b.add_body("body", "world", JointType::FreeFlyer, SE3(), box(2.0));
+  System sys;
+  sys.model = b.build();
+  sys.parameters.add("c", 1.0);
+  auto damper = spring_to_body0(Vector3(0.1, 0.0, 0.0), 10.0, 0.0, 0.5);
+  damper->damping.index = 0;  // the parameter c
+  sys.forces.push_back(damper);
+  const State x0{neutral(sys.model), VectorX::Zero(sys.model.nv), VectorX()};
+  State dx0{VectorX::Zero(sys.model.nq), VectorX::Zero(sys.model.nv), VectorX()};
+  dx0.q[3] = 2000.0;  // the quaternion's x
+  const SensitivityRequest req{{0}, {dx0}};
+  InputTable in;
+  in.t = (VectorX(2) << 0.0, 1.0).finished();
+  in.u = MatrixX::Zero(2, 0);
+  const VectorX t_out = (VectorX(2) << 0.0, 0.1).finished();
+  const Trajectory tr = simulate(sys, sys.parameters.values, in, x0, t_out, SimulationOptions(), &req);
+  ASSERT_EQ(tr.sensitivities.size(), 1u);
+  EXPECT_TRUE(tr.sensitivities[0].q.allFinite());
 }

@@ -53,6 +53,12 @@ class ParafoilAerodynamics : public ForceElement {
   double get(Coef k, const VectorX& p) const { return coef[k](p); }
 };
 
+// The air data of the system's parafoil (its first ParafoilAerodynamics
+// element) at (t, q, v), the actuator states at rest for the inputs at t.
+// Throws ModelError if the system has no parafoil.
+ParafoilAerodynamics::AirData canopy_air_data(const System& sys, const VectorX& p, const InputTable& inputs,
+                                              double t, const VectorX& q, const VectorX& v);
+
 // Lissaman-Brown apparent masses and inertias of the canopy, acting on the
 // canopy CG's acceleration and angular acceleration in canopy axes, both
 // low-passed (6 auxiliary states).
