@@ -33,6 +33,23 @@ def test_trim_matches_table1_and_the_sheet(nominal):
     assert abs(tr.relative_position[0] - 0.112) < 0.005   # the sheet's trim p_rel,x
 
 
+def test_air_data_in_a_wind_is_relative_to_the_air(nominal):
+    """The core's air data is what the trim report reads; the same state in a 3 m/s wind from the
+    south has the wind blowing north and an air velocity 3 m/s off; a system without a parafoil
+    has no air data, said so."""
+    windy = Flight.build(params={"steady_wind.north_ms": 0.0, "steady_wind.east_ms": 0.0})
+    tr = windy.trim()
+    p = windy.parameter_vector({"steady_wind.speed_ms": 3.0, "steady_wind.from_deg": 180.0})   # blowing north
+    inputs = windy.input_table([0.0, 1.0], [0.0, 0.0], [0.0, 0.0])
+    still = ac._core.air_data(windy.system, windy.parameter_vector(), inputs, 0.0, tr.q, tr.v)
+    moved = ac._core.air_data(windy.system, p, inputs, 0.0, tr.q, tr.v)
+    assert still["V"] == pytest.approx(tr.airspeed, rel=1e-12) and still["alpha"] == pytest.approx(tr.alpha, rel=1e-12)
+    assert np.allclose(moved["wind"], [3.0, 0.0, 0.0])
+    assert np.linalg.norm(moved["va"] - still["va"]) == pytest.approx(3.0, rel=1e-9)
+    with pytest.raises(ac.ModelError, match="no parafoil"):
+        ac._core.air_data(ac.System(ac.alex_model()), np.zeros(0), inputs, 0.0, tr.q, tr.v)
+
+
 def test_trim_is_steady(nominal):
     tr = nominal.trim()
     t = np.arange(0.0, 10.0 + 1e-9, 0.1)
