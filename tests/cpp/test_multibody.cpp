@@ -156,15 +156,20 @@ TEST_P(Trees, DynamicsDerivativesMatchCentralDifferences) {
   const double eps = 1e-6;
   for (int k = 0; k < m.nv; ++k) {
     const VectorX e = VectorX::Unit(m.nv, k) * eps;
-    const auto central = [&](const VectorX& plus, const VectorX& minus) { return VectorX((plus - minus) / (2 * eps)); };
+    // Central differences of f(+e) and f(-e); the algorithms return references into dfd, so
+    // each side is copied before the other is computed.
+    const auto central = [&](auto f) {
+      const VectorX plus = f(e);
+      return VectorX((plus - f(VectorX(-e))) / (2 * eps));
+    };
     const std::string col = "column " + std::to_string(k);
-    const VectorX tq = central(rnea(m, dfd, integrate(m, q, e), v, a, &fext), rnea(m, dfd, integrate(m, q, -e), v, a, &fext));
-    const VectorX tv = central(rnea(m, dfd, q, v + e, a, &fext), rnea(m, dfd, q, v - e, a, &fext));
+    const VectorX tq = central([&](const VectorX& x) { return rnea(m, dfd, integrate(m, q, x), v, a, &fext); });
+    const VectorX tv = central([&](const VectorX& x) { return rnea(m, dfd, q, v + x, a, &fext); });
     EXPECT_LT(max_abs(dtau_dq.col(k) - tq), 1e-6 * (1 + max_abs(tq))) << col;
     EXPECT_LT(max_abs(dtau_dv.col(k) - tv), 1e-6 * (1 + max_abs(tv))) << col;
-    const VectorX aq = central(aba(m, dfd, integrate(m, q, e), v, tau, &fext), aba(m, dfd, integrate(m, q, -e), v, tau, &fext));
-    const VectorX av = central(aba(m, dfd, q, v + e, tau, &fext), aba(m, dfd, q, v - e, tau, &fext));
-    const VectorX at = central(aba(m, dfd, q, v, tau + e, &fext), aba(m, dfd, q, v, tau - e, &fext));
+    const VectorX aq = central([&](const VectorX& x) { return aba(m, dfd, integrate(m, q, x), v, tau, &fext); });
+    const VectorX av = central([&](const VectorX& x) { return aba(m, dfd, q, v + x, tau, &fext); });
+    const VectorX at = central([&](const VectorX& x) { return aba(m, dfd, q, v, tau + x, &fext); });
     EXPECT_LT(max_abs(d.ddq_dq.col(k) - aq), 1e-6 * (1 + max_abs(aq))) << col;
     EXPECT_LT(max_abs(d.ddq_dv.col(k) - av), 1e-6 * (1 + max_abs(av))) << col;
     EXPECT_LT(max_abs(d.Minv.col(k) - at), 1e-6 * (1 + max_abs(at))) << col;
