@@ -49,7 +49,8 @@ def fit_pair(pair: str, effects: list[str], free: list[str], dev: Path) -> dict:
                             channels=CONFIG["channels"], effects=effect_specs(effects), start=start, bounds=bounds,
                             max_iterations=CONFIG["max_iterations"], progress=False, noise="record")
         start.update(first.fitted_values)
-    # Then the lateral fit with the effect in the model at those values.
+    # Then the lateral fit with the effect in the model at those values (fitted beside the lateral
+    # ones on the fit's channels, a wind or the lens is not observable there and runs off).
     fit = fit_records(records, params=params, effects=effect_specs(effects, start), start=start, progress=False)
     est = fit.result.parameters
     z = {n: (est[n].value - truth["parameters"][n]) / est[n].std for n in lateral}

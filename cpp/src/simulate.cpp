@@ -13,6 +13,7 @@
 // IdaRun is what the callbacks see, Ida owns the SUNDIALS objects.
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <memory>
 #include <sstream>
 
@@ -408,8 +409,9 @@ std::string describe_failure(const System& sys, DaeWorkspace& ws, const VectorX&
     msg << "simulation stopped at t = " << tcur << " s: step budget of " << opt.max_steps << " steps exhausted";
   else if (!run.callback_error.empty())
     msg << "simulation stopped at t = " << tcur << " s: a callback failed: " << run.callback_error;
-  else
-    msg << "integration failed at t = " << tcur << " s (" << IDAGetReturnFlagName(flag) << "): " << run.last_error
+  else  // IDAGetReturnFlagName mallocs the name it returns
+    msg << "integration failed at t = " << tcur << " s ("
+        << std::unique_ptr<char, void (*)(void*)>(IDAGetReturnFlagName(flag), std::free).get() << "): " << run.last_error
         << describe_failure(sys, run.ws, Eigen::Map<const VectorX>(N_VGetArrayPointer(ida.y), run.ws.layout.nq));
   throw SimulationError(msg.str());
 }
