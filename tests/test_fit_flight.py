@@ -112,3 +112,22 @@ def test_fit_figure_labels_carry_each_channels_unit():
     assert _display("p") == ("p [deg/s]", deg) and _display("r") == ("r [deg/s]", deg)
     assert _display("ay") == ("ay [m/s²]", 1.0) and _display("ym") == ("ym [m]", 1.0)
     assert _display("not_a_channel") == ("not_a_channel", 1.0)
+
+
+def test_fitted_camera_angles_are_the_true_camera_also_at_zero():
+    """With the camera angles fitted, theta sets the true camera everywhere: the outputs are
+    continuous through theta = 0. The model used to keep the effect's default misalignment at
+    exactly zero and the calibrated camera just beside it, so a fit from zero saw a jump and
+    could not move, and the diagnosis found a misalignment only when it equalled the default."""
+    from conftest import SHARED
+    from alexcore.effects import Effect
+    from alexcore.fitting import record_simulator
+    from alexcore.flight import Flight
+    from alexcore.records import read_record
+    rec = read_record(SHARED / "flight-data/dev/dev_camera_misalignment_train")
+    angles = ["camera_misalignment.droll_deg", "camera_misalignment.dpitch_deg", "camera_misalignment.dyaw_deg"]
+    sim = record_simulator(Flight.build(), rec, angles, ["u1", "v1", "u2", "v2"], [Effect("camera_misalignment")])
+    at_zero, beside = sim.simulate(np.zeros(3)), sim.simulate(np.array([1e-9, 0.0, 0.0]))
+    assert np.nanmax(np.abs(at_zero - beside)) < 1e-4   # pixels; the jump was the default's 2, -3, 2 deg
+    tilted = sim.simulate(np.array([2.0, -3.0, 2.0]))
+    assert np.nanmax(np.abs(tilted - at_zero)) > 5.0

@@ -56,11 +56,12 @@ SensorParameter sensor_parameter_from_name(const std::string& n) {
 namespace {
 SensorConfig with_sensor_parameters(SensorConfig cfg, const std::vector<SensorParameter>& ids, const double* x) {
   Vector3 rpy = Vector3::Zero();
+  bool camera = false;  // a fitted angle sets the true camera, also at zero (else the model jumps there)
   for (size_t k = 0; k < ids.size(); ++k) {
     switch (ids[k]) {
-      case SensorParameter::CameraRoll: rpy.x() = x[k] * M_PI / 180.0; break;
-      case SensorParameter::CameraPitch: rpy.y() = x[k] * M_PI / 180.0; break;
-      case SensorParameter::CameraYaw: rpy.z() = x[k] * M_PI / 180.0; break;
+      case SensorParameter::CameraRoll: rpy.x() = x[k] * M_PI / 180.0; camera = true; break;
+      case SensorParameter::CameraPitch: rpy.y() = x[k] * M_PI / 180.0; camera = true; break;
+      case SensorParameter::CameraYaw: rpy.z() = x[k] * M_PI / 180.0; camera = true; break;
       case SensorParameter::K1: cfg.camera_true.k1 = x[k]; break;
       case SensorParameter::K2: cfg.camera_true.k2 = x[k]; break;
       case SensorParameter::GyroX: cfg.gyro_bias.x() = x[k]; break;
@@ -71,7 +72,7 @@ SensorConfig with_sensor_parameters(SensorConfig cfg, const std::vector<SensorPa
       case SensorParameter::AccelZ: cfg.accel_bias.z() = x[k]; break;
     }
   }
-  if (!rpy.isZero())
+  if (camera)
     cfg.camera_true.R = cfg.camera.R * (Eigen::AngleAxisd(rpy.z(), Vector3::UnitZ()) *
                                         Eigen::AngleAxisd(rpy.y(), Vector3::UnitY()) *
                                         Eigen::AngleAxisd(rpy.x(), Vector3::UnitX())).toRotationMatrix();
