@@ -9,7 +9,7 @@
 namespace alexcore {
 
 namespace {
-// The matrices of m -> v x m and of f -> v x* f.
+// The matrix of m -> v x m (minus its transpose is that of f -> v x* f).
 Matrix6 motion_cross_matrix(const Motion& v) {
   Matrix6 X = Matrix6::Zero();
   X.topLeftCorner<3, 3>() = X.bottomRightCorner<3, 3>() = skew(v.tail<3>());
