@@ -41,10 +41,9 @@ import pinocchio as pin
 
 import alexcore as ac
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from trees import pinocchio_chain  # noqa: E402
-
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+from trees import pinocchio_chain  # noqa: E402
 
 
 def python_calls(model, data, pm, pd, q, v, a):

@@ -5,7 +5,7 @@ import pinocchio as pin
 import pytest
 
 import alexcore as ac
-from test_multibody_pinocchio import models, relerr
+from test_multibody_pinocchio import models, relerr, symmetric
 from trees import pinocchio_chain, random_state, random_tree
 
 
@@ -20,10 +20,6 @@ def external_forces(model, pm, rng):
         else:
             pin_f[pm.getJointId(model.body(i)["name"])] = pin.Force(fext[i])
     return fext, pin_f
-
-
-def symmetric(upper):
-    return np.triu(upper) + np.triu(upper, 1).T
 
 
 @pytest.mark.parametrize("k", range(8))

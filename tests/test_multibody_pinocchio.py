@@ -17,6 +17,11 @@ def to_pinocchio(model, tmp_path):
     return pm
 
 
+def symmetric(upper):
+    """A matrix of which Pinocchio fills the upper triangle (M, M^-1), both triangles filled."""
+    return np.triu(upper) + np.triu(upper, 1).T
+
+
 def relerr(a, b):
     return np.max(np.abs(np.asarray(a) - np.asarray(b))) / max(1.0, np.max(np.abs(b)))
 
@@ -38,8 +43,7 @@ def test_dynamics_agree_with_pinocchio(k, tmp_path):
         q, v, a = random_state(model, rng)
         assert relerr(ac.rnea(model, data, q, v, a), pin.rnea(pm, pd, q, v, a)) < 1e-9, name
         M = ac.crba(model, data, q)
-        Mp = pin.crba(pm, pd, q)
-        Mp = np.triu(Mp) + np.triu(Mp, 1).T
+        Mp = symmetric(pin.crba(pm, pd, q))
         assert relerr(M, Mp) < 1e-9, name
         assert np.allclose(M, M.T, atol=0)
         tau = rng.standard_normal(model.nv)
