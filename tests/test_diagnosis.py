@@ -67,6 +67,7 @@ def diagnosed(name, effects=tuple(CANDIDATES)):
 @pytest.mark.parametrize("name", PAIRS)
 def test_verdict_names_the_true_effects_and_nothing_else(name, no_truth):
     report = diagnosed(name)
+    json.dumps(report)   # plain types only: diagnosis.json is written from it
     expected = EXPECTED[name]
     v = report["verdict"]
     assert sorted(e["effect"] for e in v["effects"]) == expected
@@ -104,15 +105,18 @@ def test_verdict_names_the_true_effects_and_nothing_else(name, no_truth):
         assert report["baseline"]["holdout_cost"] < 1.5   # a well-modelled flight: the noise level
 
 
-@pytest.mark.parametrize("name", ["steady_wind", "actuator_lag"])
+@pytest.mark.parametrize("name", ["steady_wind", "actuator_lag", "relative_motion_drag"])
 def test_a_withheld_effect_is_unexplained_not_another_name(name, no_truth):
+    """relative_motion_drag is never a candidate here: its misfit, a function of the twist, must
+    not be taken for gusts (the motion part of the input-driven share)."""
     report = diagnosed(name, tuple(c for c in CANDIDATES if c != name))
     v = report["verdict"]
     assert v["effects"] == [] and v["effect"] is None
     assert v["unexplained"] and v["remaining_gap"]["ratio_lower"] > 1.0
     shares = {c["name"]: c["share"] for c in v["where"]["channels"]}
     expected_channels = {"steady_wind": {"vn", "ve"}, "actuator_lag": {"psi_rel", "r", "ym", "p", "phi", "u1", "v1",
-                                                                        "u2", "v2", "u3", "v3", "u4", "v4"}}[name]
+                                                                        "u2", "v2", "u3", "v3", "u4", "v4"},
+                         "relative_motion_drag": {"q", "theta", "vn", "ve", "vd"}}[name]
     assert sum(shares[c] for c in expected_channels if c in shares) > 0.5
 
 

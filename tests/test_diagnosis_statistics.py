@@ -81,3 +81,39 @@ def test_the_input_driven_share_tells_a_response_to_the_inputs_from_gusts():
     gusty = lambda s: np.convolve(np.random.default_rng(s).normal(0, 3, 6000), np.ones(100) / 10, "same")
     random = st.input_driven_share(runs_of(train, gusty(9)), runs_of(holdout, gusty(10)), ["p"])
     assert random["share"] < 0.1
+
+
+def test_the_input_driven_share_finds_a_misfit_that_is_a_function_of_the_motion():
+    """A residual quadratic in the rate of a lightly damped simulated mode (a drag on the twist
+    rate), whose ringing outlasts the strokes' 8 s of lags: a linear response to the lagged
+    strokes misses most of it, the motion family finds it, and gusts on top of the same
+    simulated motion are still not taken for it."""
+    def strokes(seed):   # 2 s turns either way at random times: the ringing's history differs each time
+        rec = record(6000, 1.0, seed=seed)
+        rng = np.random.default_rng(seed)
+        u = np.zeros(6000)
+        for start in rng.choice(np.arange(0, 5900, 100), 25, replace=False):
+            u[start:start + 100] = rng.choice([-0.2, 0.2])
+        rec.data["delta_l"], rec.data["delta_r"] = np.clip(-u, 0, None), np.clip(u, 0, None)
+        return rec
+    train, holdout = strokes(11), strokes(12)
+    def mode(rec):   # the model's simulated twist rate: a 0.4 Hz mode rung by the asymmetric stroke
+        u = rec.channel("delta_r") - rec.channel("delta_l")
+        w, zeta, dt = 2 * np.pi * 0.4, 0.01, 1 / RATE
+        x, v, y = 0.0, 0.0, np.zeros(len(u))
+        for k in range(len(u)):
+            v += dt * (-2 * zeta * w * v - w * w * x + w * w * 5 * u[k])
+            x += dt * v
+            y[k] = v / w
+        return y
+    noise = lambda s: np.random.default_rng(s).normal(0, 1, 6000)
+    def runs(rec, residual):
+        Y = mode(rec)[:, None]
+        return [(rec, Y + residual[:, None], Y)]
+    drag = lambda rec: 3.0 * mode(rec) ** 2
+    driven = st.input_driven_share(runs(train, drag(train) + noise(13)), runs(holdout, drag(holdout) + noise(14)), ["p"])
+    assert driven["by"]["motion"] > 0.5 and driven["by"]["inputs"] < 0.5
+    assert driven["share"] == max(driven["by"].values())
+    gusty = lambda s: np.convolve(np.random.default_rng(s).normal(0, 3, 6000), np.ones(100) / 10, "same")
+    random = st.input_driven_share(runs(train, gusty(15)), runs(holdout, gusty(16)), ["p"])
+    assert random["share"] < 0.1

@@ -164,7 +164,7 @@ def turbulence(model: Model, blks, channels, say) -> tuple[dict, Model | None]:
         f"{driven['share']:.2f}, normalised innovation squared {info['normalised_innovation_squared']:.2f}: "
         f"{'significant' if significant and consistent else 'not significant'} ({time.perf_counter() - t0:.1f} s)")
     entry = {"effect": "turbulence", "holdout_cost": J, "step_shrink": 1.0 - J / J0,
-             "significant": significant and consistent, "bootstrap_lower": lower, "consistent": bool(consistent),
+             "significant": bool(significant and consistent), "bootstrap_lower": lower, "consistent": bool(consistent),
              "plausible": True, "input_driven_share": driven["share"],
              "method": "filter error: Dryden gusts through the flight dynamics linearised about trim, intensities "
                        "by maximum likelihood on the training residuals, hold-out one-step innovations",

@@ -176,54 +176,82 @@ def where(runs, z, blks, channels) -> dict:
     return {"channels": sorted(ch, key=key), "segments": sorted(segs, key=key), "bands": sorted(bands, key=key)}
 
 
-def _input_regressors(rec, lags: np.ndarray) -> np.ndarray:
+def _lagged(x: np.ndarray, lags) -> list[np.ndarray]:
+    """The columns of x (N x k) delayed by each lag in samples, zero before the start."""
+    n = len(x)
+    return [np.vstack([np.zeros((min(k, n), x.shape[1])), x[:n - k]]) for k in lags]
+
+
+def _input_regressors(rec, Y, lags) -> np.ndarray:
     """[1, lagged asymmetric, rectified asymmetric and symmetric strokes]: what a deterministic
     response to the inputs (a model-structure error in the dynamics) or an offset that repeats
     from record to record is made of. The rectified stroke carries what a turn either way does
     alike (extra drag and sink grow with the twist squared)."""
     dl, dr = rec.channel("delta_l"), rec.channel("delta_r")
     u = np.column_stack([dr - dl, np.abs(dr - dl), 0.5 * (dl + dr)])
-    u = u - u[0]
-    cols = [np.ones(len(u))]
-    for k in lags:
-        cols += [np.concatenate([np.zeros(min(k, len(u))), u[:len(u) - k, i]]) for i in range(u.shape[1])]
-    return np.column_stack(cols)
+    return np.column_stack([np.ones(len(u))] + _lagged(u - u[0], lags["input"]))
 
 
-def input_driven_share(train_runs, holdout_runs, channels) -> dict:
-    """How much of the hold-out residual's excess over its noise floor a linear response to the
-    inputs (plus an offset), fitted on the training residuals, predicts: (sum e^2 - sum (e - e_hat)^2)
-    / (sum e^2 - sum floor) over noise-normalised residuals, per channel (below 0: the fit does not
-    carry over) and over all (channels below 0 count as 0). About 0 for process noise and for
-    noise; large for a
-    deterministic misfit in the dynamics that repeats from the training to the hold-out flight."""
-    cfg = CONFIG["residual_character"]
-    rate = float(holdout_runs[0][0].rate_hz)
-    lags = np.arange(0, int(cfg["max_lag_s"] * rate) + 1, max(1, int(cfg["lag_step_s"] * rate)))
-    floors = noise_floor(holdout_runs, channels)
+def _motion_regressors(rec, Y, lags) -> np.ndarray:
+    """[1, the simulated outputs and their squares, lagged a little]: a misfit that is a function
+    of the motion rather than of the strokes (a drag on the twist rate, a force on the relative
+    pose), which the lagged strokes reach only through the model's nonlinear dynamics. The
+    simulated outputs are the model's, a deterministic function of the strokes: gusts do not
+    correlate with them."""
+    y = Y - np.nanmean(Y, axis=0)
+    y = np.nan_to_num(y / np.where(np.nanstd(y, axis=0) > 0, np.nanstd(y, axis=0), 1.0))
+    return np.column_stack([np.ones(len(y))] + _lagged(np.hstack([y, y ** 2]), lags["motion"]))
+
+
+def _predicted_share(regressors, lags, train_runs, holdout_runs, channels, floors) -> dict:
+    """The hold-out residual's excess over its noise floor that a linear model in the regressors,
+    fitted on the training residuals, predicts: (sum e^2 - sum (e - e_hat)^2) / (sum e^2 - sum
+    floor) over noise-normalised residuals, per channel (below 0: the fit does not carry over) and
+    over all (channels below 0 count as 0)."""
+    ridge_rel = CONFIG["residual_character"]["ridge"]
+    X_train = [regressors(rec, Y, lags) for rec, _, Y in train_runs]
+    X_hold = [regressors(rec, Y, lags) for rec, _, Y in holdout_runs]
+    E_train = [(M - Y) / _sigma(rec, channels) for rec, M, Y in train_runs]
+    gram = {}   # by the training samples' validity: channels sampled alike share X^T X
     per, num, den = {}, 0.0, 0.0
     for j, c in enumerate(channels):
-        X, y = [], []
-        for rec, M, Y in train_runs:
-            e = (M[:, j] - Y[:, j]) / rec.noise_std[c]
-            ok = np.isfinite(e)
-            X.append(_input_regressors(rec, lags)[ok])
-            y.append(e[ok])
-        X, y = np.vstack(X), np.concatenate(y)
-        ridge = cfg["ridge"] * np.trace(X.T @ X) / X.shape[1]
-        beta = np.linalg.solve(X.T @ X + ridge * np.eye(X.shape[1]), X.T @ y)
+        ok = [np.isfinite(E[:, j]) for E in E_train]
+        key = b"".join(np.packbits(o).tobytes() for o in ok)
+        if key not in gram:
+            X = np.vstack([R[o] for R, o in zip(X_train, ok)])
+            A = X.T @ X
+            gram[key] = A + ridge_rel * np.trace(A) / A.shape[0] * np.eye(A.shape[0])
+        rhs = sum(R[o].T @ E[o, j] for R, E, o in zip(X_train, E_train, ok))
+        beta = np.linalg.solve(gram[key], rhs)
         gain = excess = 0.0
-        for (rec, M, Y), f in zip(holdout_runs, floors):
+        for (rec, M, Y), R, f in zip(holdout_runs, X_hold, floors):
             e = (M[:, j] - Y[:, j]) / rec.noise_std[c]
             ok = np.isfinite(e)
-            r = e[ok] - _input_regressors(rec, lags)[ok] @ beta
+            r = e[ok] - R[ok] @ beta
             gain += float(e[ok] @ e[ok] - r @ r)
-            excess += float(e[ok] @ e[ok]) - ok.sum() * f[j]
+            excess += float(e[ok] @ e[ok] - ok.sum() * f[j])
         per[c] = gain / excess if excess > 0 else 0.0
-        # A channel the fit predicts worse than nothing has no input-driven part (its coloured
+        # A channel the fit predicts worse than nothing has no repeatable part (its coloured
         # residual does not repeat): it adds its excess, not a negative gain.
         num, den = num + max(gain, 0.0), den + max(excess, 0.0)
     return {"share": num / den if den > 0 else 0.0, "channels": per}
+
+
+def input_driven_share(train_runs, holdout_runs, channels) -> dict:
+    """How much of the hold-out residual's excess over its noise floor repeats from the training
+    flight: the larger of what a response to the lagged strokes and what a function of the
+    simulated motion predict (_predicted_share; `by` has both). About 0 for process noise and for
+    noise, whatever their intensity; large for a deterministic misfit in the dynamics."""
+    cfg = CONFIG["residual_character"]
+    rate = float(holdout_runs[0][0].rate_hz)
+    lags = {"input": np.arange(0, int(cfg["max_lag_s"] * rate) + 1, max(1, int(cfg["lag_step_s"] * rate))),
+            "motion": [int(round(s * rate)) for s in cfg["motion_lags_s"]]}
+    floors = noise_floor(holdout_runs, channels)
+    by = {name: _predicted_share(f, lags, train_runs, holdout_runs, channels, floors)
+          for name, f in (("inputs", _input_regressors), ("motion", _motion_regressors))}
+    best = max(by.values(), key=lambda d: d["share"])
+    return {"share": float(best["share"]), "channels": best["channels"],
+            "by": {name: float(d["share"]) for name, d in by.items()}}
 
 
 def residual_character(runs, channels) -> dict:
