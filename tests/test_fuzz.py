@@ -237,6 +237,31 @@ def test_fuzz_record_json(edits):
         assert rec.rate_hz > 0 and math.isfinite(rec.rate_hz)
 
 
+# --------------------------------------------------------------------------- record Parquet
+
+def base_parquet() -> bytes:
+    ac.write_record(ac.read_record(WORK / "base"), WORK / "base.parquet")
+    return (WORK / "base.parquet").read_bytes()
+
+
+PARQUET = base_parquet()
+
+
+@settings(FUZZ, max_examples=100)
+@given(st.integers(0, len(PARQUET)), st.binary(min_size=0, max_size=8), st.integers(0, 8),
+       st.integers(0, len(PARQUET)))
+@example(4, b"", 0, len(PARQUET) // 2)        # truncated
+@example(0, b"PAR2", 4, len(PARQUET))         # a wrong magic number
+def test_fuzz_record_parquet_bytes(pos, blob, overwrite, cut):
+    """Bytes of a Parquet record inserted, overwritten or cut off: the schema metadata (the
+    record's JSON), the column pages and the footer all get hit."""
+    path = WORK / "p.parquet"
+    path.write_bytes((PARQUET[:pos] + blob + PARQUET[pos + overwrite:])[:max(cut, 1)])
+    rec = loads_or_names("record Parquet", lambda: ac.read_record(path), RecordError, str(path))
+    if rec is not None:
+        check_record(rec)
+
+
 # --------------------------------------------------------------------------- column mapping
 
 PLAIN = {"time": "t", "left": "delta_l", "right": "delta_r", "Heading": "psi", "roll": "p"}
@@ -350,6 +375,51 @@ def test_fuzz_model_file_bytes(pos, blob):
     path = WORK / "model.toml"
     path.write_bytes(text[:pos] + blob + text[pos:])
     loads_or_names("model file bytes", lambda: ac.load_system(path), ModelFileError, str(path))
+
+
+# --------------------------------------------------------------------------- C++ text format
+
+SYSTEM_TEXT = ac.serialize_system(ac.load_system(DATA_DIR / "alex.toml").system).splitlines()
+SYSTEM_TOKEN = st.sampled_from(["nan", "inf", "-inf", "-1", "0", "1e308", "1e-320", "2147483648", "-2147483649",
+                                "", "x", "world", "capsule", "canopy", "free", "revolute", "body", "end", "1 2"])
+SYSTEM_EDIT = st.one_of(
+    st.tuples(st.just("token"), st.integers(0, len(SYSTEM_TEXT) - 1), st.integers(0, 12), SYSTEM_TOKEN),
+    st.tuples(st.just("drop"), st.integers(0, len(SYSTEM_TEXT) - 1)),
+    st.tuples(st.just("repeat"), st.integers(0, len(SYSTEM_TEXT) - 1)),
+    st.tuples(st.just("truncate"), st.integers(0, len(SYSTEM_TEXT))))
+
+
+def apply_system_edits(edits) -> str:
+    lines = list(SYSTEM_TEXT)
+    for kind, i, *arg in edits:
+        i = min(i, len(lines) - 1)
+        if kind == "token" and lines:
+            words = lines[i].split(" ")
+            words[min(arg[0], len(words) - 1)] = arg[1]
+            lines[i] = " ".join(words)
+        elif kind == "drop" and lines:
+            del lines[i]
+        elif kind == "repeat" and lines:
+            lines.insert(i, lines[i])
+        elif kind == "truncate":
+            lines = lines[:i]
+    return "\n".join(lines) + "\n"
+
+
+@settings(FUZZ, max_examples=300)
+@given(st.lists(SYSTEM_EDIT, min_size=1, max_size=3))
+@example([("token", 3, 1, "1000000000")])     # a body count far beyond the text
+@example([("truncate", 100)])
+@example([("token", 86, 4, "nan")])           # the first parameter's value: a nan was loaded
+def test_fuzz_system_text(edits):
+    """The C++ reader of the serialised system (the format the fit's workers receive): a loaded
+    system has finite parameters and a positive mass; an error is a ModelError naming the text's
+    line."""
+    text = apply_system_edits(edits)
+    system = loads_or_names("system text", lambda: ac.deserialize_system(text), ac.ModelError, "line ")
+    if system is not None:
+        assert np.all(np.isfinite(system.parameter_values))
+        assert math.isfinite(system.model.total_mass) and system.model.total_mass > 0
 
 
 # --------------------------------------------------------------------------- effect specs

@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <charconv>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -56,6 +57,7 @@ class Reader {
       errno = 0;
       x[i] = std::strtod(p, &end);
       if (end == p || errno == ERANGE) fail("'" + key + "' needs " + std::to_string(N) + " numbers");
+      if (!std::isfinite(x[i])) fail("'" + key + "' needs finite numbers");
       p = end;
     }
     while (*p == ' ') ++p;

@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 
 #include "alexcore/algorithms.hpp"
@@ -14,6 +15,7 @@ int Parameters::index(const std::string& name) const {
 }
 
 int Parameters::add(const std::string& name, double value) {
+  if (!std::isfinite(value)) throw ModelError("parameter '" + name + "': the value must be finite, got " + std::to_string(value));
   for (size_t i = 0; i < names.size(); ++i)
     if (names[i] == name) {
       values[i] = value;

@@ -4,6 +4,7 @@
 // such a system throws naming the element.
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdlib>
 #include <sstream>
 
@@ -79,6 +80,7 @@ class Reader {
     errno = 0;
     const double x = std::strtod(s.c_str(), &end);
     if (*end != '\0' || errno == ERANGE) fail("'" + s + "' is not a number");
+    if (!std::isfinite(x)) fail("'" + s + "' is not a finite number");
     return x;
   }
   int integer(int lo, int hi) {
