@@ -120,6 +120,35 @@ def test_a_withheld_effect_is_unexplained_not_another_name(name, no_truth):
     assert sum(shares[c] for c in expected_channels if c in shares) > 0.5
 
 
+@pytest.fixture(scope="module")
+def lag_in_gusts(tmp_path_factory):
+    """An alexcore-flown pair (cards A, B) with the library's actuator lag in strong turbulence
+    (W20 = 15 m/s), and the lag it was flown with."""
+    import alexcore as ac
+    d = tmp_path_factory.mktemp("lag_in_gusts")
+    spec = [{"name": "actuator_lag", "params": {}}, {"name": "turbulence", "params": {"w20_ms": 15.0}}]
+    for card, seed, part in (("A", 1, "train"), ("B", 3, "holdout")):
+        rec, flown = ac.simulate_record(card, effects=spec, seed=seed, name=part, progress=None)
+        ac.write_simulation(rec, flown, d / part)
+    return d / "train", d / "holdout", flown["effects"][0]["params"]
+
+
+def test_a_deterministic_effect_in_strong_turbulence_is_named_through_the_gust_filter(lag_in_gusts):
+    """The gusts drown the lag's improvement of the plain hold-out residuals (a few per cent, not
+    significant), so turbulence is selected first; through its filter the lag then shrinks the
+    innovations by more than half, and is named. Nothing else is."""
+    train, holdout, lag = lag_in_gusts
+    report = diagnose([train], [holdout], effects=CANDIDATES, progress=False).report
+    json.dumps(report)
+    first = {c["effect"]: c for c in report["candidates"]}
+    assert not first["actuator_lag"]["significant"] and first["actuator_lag"]["shrink"] < 0.2
+    v = report["verdict"]
+    assert [e["effect"] for e in v["effects"]] == ["turbulence", "actuator_lag"]
+    assert v["effects"][1]["step_shrink"] > 0.5
+    fitted = v["effects"][1]["params"]   # the total lag is well determined; its split less so in gusts
+    assert abs(fitted["tau_s"]["value"] + fitted["delay_s"]["value"] - lag["tau_s"] - lag["delay_s"]) < 0.15
+
+
 def _stripped(src: Path, dest: Path, video=True, maneuvers=True, noise_drop=()) -> Path:
     """A copy of a dev record as a real flight may come: without the video (columns, camera,
     markers), without its maneuver list, or with channels missing from noise_std."""

@@ -1,7 +1,9 @@
 """One candidate of one step: its effect switched on on top of the effects selected so far, the
 parameters of all of them and the nominal ones refitted on the training records, the hold-out
 records flown; then judged against the step's model on the hold-out records only. Turbulence, process
-noise, is judged instead by the filter-error method (turbulence.py) about the step's model."""
+noise, is judged instead by the filter-error method (turbulence.py) about the step's model; once it
+is selected, the candidates after it are judged by their hold-out residuals filtered as its own
+were (the gusts' filter of the step)."""
 from __future__ import annotations
 
 import time
@@ -14,19 +16,21 @@ from ..fitting import SENSOR_PARAMETERS, fit_records, simulate_records
 from ..flight import Flight
 from . import statistics as st
 from .settings import ALL_EFFECTS, CONFIG
-from .turbulence import judge_turbulence
+from .turbulence import GustFilter, judge_turbulence
 
 
 @dataclass
 class Model:
     """The model of one step: the effects selected so far, every fitted value and its std, and the
-    training and hold-out runs [(record, measured, simulated)] it gives."""
+    training and hold-out runs [(record, measured, simulated)] it gives; with turbulence among the
+    effects, the hold-out runs are its filter's one-step predictions and `gusts` that filter."""
     effects: list[str]
     fitted: dict
     std: dict
     train: list
     holdout: list
     channels: list
+    gusts: GustFilter | None = None
 
     def __post_init__(self):
         self.z = st.z2(self.holdout, self.channels)
@@ -66,7 +70,7 @@ def refit(name, model_effects, train, holdout, start, channels, n_threads):
     """Worker: candidate `name` on top of `model_effects`, all their parameters and the nominal ones
     fitted from `start` (the step's values). Top level with picklable arguments (local pool or Dask)."""
     t0 = time.perf_counter()
-    effects = list(model_effects) + [name]
+    effects = [e for e in model_effects if e != "turbulence"] + [name]   # gusts: the filter's, not the fit's
     params = list(CONFIG["nominal_parameters"])
     bounds, first = {}, {}
     for e in effects:
@@ -112,8 +116,10 @@ def judge(name, out, model: Model, blks, channels) -> tuple[dict, Model]:
     """The candidate's entry against the step's model, and the model it would make."""
     sig = CONFIG["significance"]
     runs = [(rec, M, Y) for (rec, M, _), Y in zip(model.holdout, out["holdout"])]
+    if model.gusts is not None:
+        runs = model.gusts.runs(runs)
     train = [(rec, M, Y) for (rec, M, _), Y in zip(model.train, out["train"])]
-    new = Model(model.effects + [name], out["fitted"], out["std"], train, runs, channels)
+    new = Model(model.effects + [name], out["fitted"], out["std"], train, runs, channels, model.gusts)
     z = new.z
     J, J0 = st.cost(z), st.cost(model.z)
     rng = np.random.default_rng([sig["seed"], ALL_EFFECTS.index(name), len(model.effects)])
@@ -149,12 +155,12 @@ def turbulence(model: Model, blks, channels, say) -> tuple[dict, Model | None]:
     rng = np.random.default_rng([sig["seed"], ALL_EFFECTS.index("turbulence"), len(model.effects)])
     sensor_effects = [e for e in effect_specs(model.effects, model.fitted) if e.side == "measurement"]
     try:
-        runs, info = judge_turbulence(flight_of(model.effects, model.fitted), sensor_effects, model.train,
-                                      model.holdout, channels, tcfg)
+        runs, info, gusts = judge_turbulence(flight_of(model.effects, model.fitted), sensor_effects, model.train,
+                                             model.holdout, channels, tcfg)
     except (RuntimeError, ValueError) as e:
         say(f"turbulence: filter error failed ({e}); not significant")
         return failed("turbulence", e), None
-    new = Model(model.effects + ["turbulence"], model.fitted, model.std, model.train, runs, channels)
+    new = Model(model.effects + ["turbulence"], model.fitted, model.std, model.train, runs, channels, gusts)
     J, J0 = st.cost(new.z), st.cost(model.z)
     lower = st.improvement_lower(blks, model.z, new.z, rng)
     driven = st.input_driven_share(model.train, model.holdout, channels)

@@ -2,8 +2,9 @@
 effects selected so far and judged on the hold-out records against the step's model; the best
 significant and plausible one is added, until no step is significant or the remaining cost is at
 the noise floor. Deterministic candidates go first; turbulence (process noise, judged by its
-filter) only once none of them is significant, and it ends the selection (its innovations are not
-an output-error residual that a later refit could be judged against). Afterwards every selected
+filter) only once none of them is significant. After it, the deterministic candidates that gusts
+hid are judged again, by their hold-out residuals through its filter: a strong gust field can
+drown a deterministic effect's improvement of the plain residuals, not of the innovations. Afterwards every selected
 effect must explain most of the misfit in the channels it claimed at its step, else the selection
 ends before it and the gap is reported as unexplained."""
 from __future__ import annotations
@@ -197,7 +198,7 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
             if first_step is None:
                 first_step = entries
             admissible = [e for e in entries if e["significant"] and e["plausible"] and e["effect"] != "turbulence"]
-            if not admissible and "turbulence" in names:
+            if not admissible and "turbulence" in names and "turbulence" not in model.effects:
                 if not with_turbulence:
                     entry, made["turbulence"] = cd.turbulence(model, blks, channels, say)
                     entries.append(entry)
@@ -214,7 +215,7 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
                           "candidates": sorted(entries, key=lambda c: (not c["significant"], -(c["step_shrink"] or 0)))})
             say(f"step {k}: {best['effect']} selected (step shrink {best['step_shrink']:+.3f}, cumulative "
                 f"{steps[-1]['shrink']:+.3f}); remaining {gap['ratio']:.3f} x the noise floor")
-            if best["effect"] == "turbulence" or not gap["significant"]:
+            if not gap["significant"]:
                 break
     stand = _validate(steps, models, channels)
     reason = ("does not explain the misfit of the channels it claims ({}: {:.0f} % of their excess over the noise "

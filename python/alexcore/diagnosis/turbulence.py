@@ -49,6 +49,26 @@ class ResidualModel:
                                                np.zeros(len(self.Phi)), np.tensordot(s2, self.P0, 1))
 
 
+@dataclass
+class GustFilter:
+    """The turbulence step's filter: the gust intensities fitted on the training records and each
+    hold-out record's residual model with its noise variances, so that the hold-out residuals of
+    the candidates judged after turbulence are filtered as the step's own were."""
+    sigma: np.ndarray
+    models: list   # (ResidualModel, R) per hold-out record
+    channels: list
+
+    def innovations(self, k: int, rec, M, Y) -> tuple[dict, np.ndarray]:
+        """Hold-out record k's filter output and its innovations in north/east axes."""
+        model, R = self.models[k]
+        f = model.innovations(self.sigma, heading_turn(rec.channel("psi"), self.channels, M - Y), R)
+        return f, heading_turn(rec.channel("psi"), self.channels, f["innovations"], back=True)
+
+    def runs(self, holdout_runs) -> list:
+        """[(record, measured, one-step prediction)]: the residuals become the innovations."""
+        return [(rec, M, M - self.innovations(k, rec, M, Y)[1]) for k, (rec, M, Y) in enumerate(holdout_runs)]
+
+
 def dryden_filters(T) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Dryden shaping filters at unit intensity (the spectra of cpp/src/turbulence.cpp), time
     constants T = L / V per component: s' = F s + G w (w unit white), gusts = H s. u is first-order,
@@ -194,25 +214,26 @@ def _whiteness(rec, series, channels, max_lag) -> list:
 
 
 def judge_turbulence(flight: Flight, sensor_effects, train_runs, holdout_runs, channels,
-                     config: dict) -> tuple[list, dict]:
+                     config: dict) -> tuple[list, dict, GustFilter]:
     """The filter-error judgement about the flight's trim (the model so far: its fitted parameters and
     effects; sensor_effects with their values): gust intensities fitted on the training residuals, the hold-out
     residuals filtered with them. Returns the hold-out runs [(record, measured, one-step prediction)]
-    (their residuals are the innovations, in north/east again) and what the candidate reports:
+    (their residuals are the innovations, in north/east again), what the candidate reports:
     params, normalised innovation squared (NIS: innovations over their predicted variance; ~1 when
-    the gust model accounts for the misfit), whiteness of innovations against residuals."""
+    the gust model accounts for the misfit), whiteness of innovations against residuals; and the
+    filter, for the candidates judged after it."""
     channels = list(channels)
     trim = flight.trim()
     step = float(config["difference_step"])
     train = [_record_problem(flight, trim, rec, M, Y, channels, step, sensor_effects) for rec, M, Y in train_runs]
     sigma, std, res = fit_gust_intensities(train, float(config["sigma_start_ms"]), config["sigma_bounds_ms"],
                                            float(config["ftol"]), float(config["hessian_step"]))
+    problems = [_record_problem(flight, trim, rec, M, Y, channels, step, sensor_effects) for rec, M, Y in holdout_runs]
+    gusts = GustFilter(sigma, [(model, R) for model, _, R in problems], channels)
     runs, nis, q_res, q_inn = [], [], np.zeros(len(channels)), np.zeros(len(channels))
-    for rec, M, Y in holdout_runs:
-        model, E, R = _record_problem(flight, trim, rec, M, Y, channels, step, sensor_effects)
-        f = model.innovations(sigma, E, R)
+    for k, (rec, M, Y) in enumerate(holdout_runs):
+        f, nu = gusts.innovations(k, rec, M, Y)
         nis.append(f["innovations"] ** 2 / f["innovation_variance"])
-        nu = heading_turn(rec.channel("psi"), channels, f["innovations"], back=True)
         runs.append((rec, M, M - nu))
         q_res += _whiteness(rec, M - Y, channels, int(config["max_lag"]))
         q_inn += _whiteness(rec, nu, channels, int(config["max_lag"]))
@@ -226,4 +247,4 @@ def judge_turbulence(flight: Flight, sensor_effects, train_runs, holdout_runs, c
                       "ratio": float(q_inn.sum() / q_res.sum())},
         "train_neg_log_likelihood": float(res.fun), "likelihood_evaluations": int(res.nfev),
     }
-    return runs, info
+    return runs, info, gusts
