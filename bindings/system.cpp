@@ -1,15 +1,19 @@
 #include <nanobind/eigen/dense.h>
 #include <nanobind/stl/function.h>
+#include <nanobind/stl/map.h>
 #include <nanobind/stl/pair.h>
 #include <nanobind/stl/shared_ptr.h>
 #include <nanobind/stl/string.h>
+#include <nanobind/stl/variant.h>
 #include <nanobind/stl/vector.h>
 
+#include <tuple>
 
 #include "alexcore/aerodynamics.hpp"
 #include "alexcore/algorithms.hpp"
 #include "alexcore/dae.hpp"
 #include "alexcore/system.hpp"
+#include "alexcore/system_builder.hpp"
 #include "bindings.hpp"
 
 namespace nb = nanobind;
@@ -17,22 +21,6 @@ using namespace nb::literals;
 using namespace alexcore;
 
 namespace {
-// A number or a parameter name.
-ParamRef param_ref(const System& sys, nb::handle h) {
-  ParamRef r;
-  if (nb::isinstance<nb::str>(h))
-    r.index = sys.parameters.index(nb::cast<std::string>(h));
-  else
-    r.value = nb::cast<double>(h);
-  return r;
-}
-void check_body_or_world(const System& sys, int body, const std::string& who) {
-  if (body < -1 || body >= sys.model.nbodies()) throw ModelError(who + ": body index out of range");
-}
-template <class E>
-void add_force(System& s, std::shared_ptr<E> e) {
-  s.forces.push_back(std::move(e));
-}
 nb::dict trajectory_dict(const Trajectory& tr) {
   nb::dict d, st;
   d["t"] = tr.t;
@@ -94,136 +82,27 @@ void bind_system(nb::module_& m) {
         return static_cast<int>(s.input_names.size()) - 1;
       })
       .def("input_index", &System::input_index)
-      .def("add_coincident", [](System& s, const std::string& name, int ba, const Vector3& pa, int bb, const Vector3& pb) {
-        check_body_or_world(s, ba, name);
-        check_body_or_world(s, bb, name);
-        if (ba == bb) throw ModelError("constraint '" + name + "': both points are on the same body");
-        Constraint c;
-        c.name = name;
-        Primitive p{PrimitiveType::Coincident};
-        p.body_a = ba; p.a = pa; p.body_b = bb; p.b = pb;
-        c.parts.push_back(p);
-        s.constraints.push_back(c);
-      }, "name"_a, "body_a"_a, "point_a"_a, "body_b"_a, "point_b"_a)
-      .def("add_distance", [](System& s, const std::string& name, int ba, const Vector3& pa, int bb, const Vector3& pb, double length) {
-        check_body_or_world(s, ba, name);
-        check_body_or_world(s, bb, name);
-        if (ba == bb) throw ModelError("constraint '" + name + "': both points are on the same body");
-        if (!(length > 0)) throw ModelError("constraint '" + name + "': length must be positive");
-        Constraint c;
-        c.name = name;
-        Primitive p{PrimitiveType::Distance};
-        p.body_a = ba; p.a = pa; p.body_b = bb; p.b = pb; p.length = length;
-        c.parts.push_back(p);
-        s.constraints.push_back(c);
-      }, "name"_a, "body_a"_a, "point_a"_a, "body_b"_a, "point_b"_a, "length"_a)
-      .def("add_hinge", [](System& s, const std::string& name, int ba, const Vector3& pa, const Vector3& axa, int bb, const Vector3& pb, const Vector3& axb) {
-        check_body_or_world(s, ba, name);
-        check_body_or_world(s, bb, name);
-        s.constraints.push_back(hinge_constraint(name, ba, pa, axa, bb, pb, axb));
-      }, "name"_a, "body_a"_a, "point_a"_a, "axis_a"_a, "body_b"_a, "point_b"_a, "axis_b"_a)
-      .def("add_weld", [](System& s, const std::string& name, int ba, int bb, const Matrix3& R, const Vector3& t) {
-        check_body_or_world(s, ba, name);
-        check_body_or_world(s, bb, name);
-        s.constraints.push_back(weld_constraint(name, ba, bb, SE3(R, t)));
-      }, "name"_a, "body_a"_a, "body_b"_a, "R_ba"_a, "t_ba"_a)
+      .def("add_element", [](System& s, const std::string& kind, const std::string& name, const ElementFields& fields) {
+        SystemBuilder(s).add(kind, name, fields);
+      }, "kind"_a, "name"_a, "fields"_a,
+         "Adds a constraint or force element of a kind in element_kinds(): fields maps field names to values "
+         "(numbers, parameter names, input names, body indices, arrays); those not given take their defaults.")
       .def("add_user_constraint", [](System& s, const std::string& name, int rows,
                                      std::function<VectorX(const VectorX&)> g, std::function<MatrixX(const VectorX&)> G) {
-        if (rows <= 0) throw ModelError("constraint '" + name + "': rows must be positive");
-        Constraint c;
-        c.name = name;
-        c.user = std::make_shared<UserConstraint>(UserConstraint{rows, std::move(g), std::move(G)});
-        s.constraints.push_back(c);
+        SystemBuilder(s).add_user_constraint(name, rows, std::move(g), std::move(G));
       }, "name"_a, "rows"_a, "g"_a, "G"_a, "A user-defined holonomic constraint g(q) = 0 with G = dg/dq T(q) (rows x nv). Slow path.")
-      .def("add_joint_spring_damper", [](System& s, const std::string& name, int body, int dof, nb::handle k, nb::handle c, nb::handle q_ref) {
-        check_body_or_world(s, body, name);
-        if (body < 0 || dof < 0 || dof >= s.model.joints[body].nv)
-          throw ModelError("force '" + name + "': joint '" + (body >= 0 ? s.model.joints[body].name : "world") + "' has no dof " + std::to_string(dof));
-        auto e = std::make_shared<JointSpringDamper>();
-        e->name = name; e->body = body; e->dof = dof;
-        e->stiffness = param_ref(s, k); e->damping = param_ref(s, c); e->q_ref = param_ref(s, q_ref);
-        add_force(s, e);
-      }, "name"_a, "body"_a, "dof"_a, "stiffness"_a, "damping"_a, "q_ref"_a = 0.0)
-      .def("add_point_spring_damper", [](System& s, const std::string& name, int ba, const Vector3& pa, int bb, const Vector3& pb,
-                                         nb::handle k, nb::handle c, nb::handle L0, bool tension_only, const VectorX& cx, const VectorX& cf) {
-        check_body_or_world(s, ba, name);
-        check_body_or_world(s, bb, name);
-        if (ba == bb) throw ModelError("force '" + name + "': both points are on the same body");
-        if (cx.size() != cf.size() || cx.size() == 1) throw ModelError("force '" + name + "': the curve needs matching x and f of >= 2 points");
-        for (int i = 1; i < cx.size(); ++i)
-          if (!(cx[i] > cx[i - 1])) throw ModelError("force '" + name + "': curve x must increase");
-        auto e = std::make_shared<PointSpringDamper>();
-        e->name = name; e->body_a = ba; e->a = pa; e->body_b = bb; e->b = pb;
-        e->stiffness = param_ref(s, k); e->damping = param_ref(s, c); e->rest_length = param_ref(s, L0);
-        e->tension_only = tension_only; e->curve_x = cx; e->curve_f = cf;
-        add_force(s, e);
-      }, "name"_a, "body_a"_a, "point_a"_a, "body_b"_a, "point_b"_a, "stiffness"_a, "damping"_a, "rest_length"_a,
-         "tension_only"_a = false, "curve_x"_a = VectorX(), "curve_f"_a = VectorX())
-      .def("add_control_line", [](System& s, const std::string& name, int ba, const Vector3& pa, int bb, const Vector3& pb,
-                                  const std::string& input, nb::handle F0, nb::handle k, nb::handle gain) {
-        check_body_or_world(s, ba, name);
-        check_body_or_world(s, bb, name);
-        auto e = std::make_shared<ControlLine>();
-        e->name = name; e->body_a = ba; e->a = pa; e->body_b = bb; e->b = pb;
-        e->input = s.input_index(input); e->F0 = param_ref(s, F0); e->k = param_ref(s, k); e->gain = param_ref(s, gain);
-        add_force(s, e);
-      }, "name"_a, "body_a"_a, "point_a"_a, "body_b"_a, "point_b"_a, "input"_a, "F0"_a, "k"_a, "gain"_a = 1.0)
-      .def("add_parafoil_aerodynamics", [](System& s, const std::string& name, int canopy, const Vector3& cg, const Matrix3& axes,
-                                           int capsule, nb::dict coeffs, const std::string& dl, const std::string& dr,
-                                           nb::handle wind_speed, nb::handle wind_from, std::vector<std::string> gusts, bool isa,
-                                           nb::handle wind_north, nb::handle wind_east) {
-        check_body_or_world(s, canopy, name);
-        check_body_or_world(s, capsule, name);
-        auto e = std::make_shared<ParafoilAerodynamics>();
-        e->name = name; e->canopy = canopy; e->canopy_cg = cg; e->canopy_axes = axes; e->capsule = capsule;
-        e->delta_l = s.input_index(dl); e->delta_r = s.input_index(dr); e->isa = isa;
-        const auto& keys = ParafoilAerodynamics::parameter_names();
-        for (size_t k = 0; k < keys.size(); ++k) {
-          if (!coeffs.contains(keys[k].c_str())) throw ModelError("force '" + name + "': no value or parameter for '" + keys[k] + "'");
-          e->coef[k] = param_ref(s, coeffs[keys[k].c_str()]);
-        }
-        e->wind.speed = param_ref(s, wind_speed);
-        e->wind.from_deg = param_ref(s, wind_from);
-        e->wind.north = param_ref(s, wind_north);
-        e->wind.east = param_ref(s, wind_east);
-        if (!gusts.empty()) {
-          if (gusts.size() != 3) throw ModelError("force '" + name + "': gusts need three input channels (u, v, w)");
-          e->wind.gust_u = s.input_index(gusts[0]); e->wind.gust_v = s.input_index(gusts[1]); e->wind.gust_w = s.input_index(gusts[2]);
-        }
-        add_force(s, e);
-      }, "name"_a, "canopy"_a, "canopy_cg"_a, "canopy_axes"_a, "capsule"_a, "coefficients"_a, "delta_l"_a, "delta_r"_a,
-         "wind_speed"_a, "wind_from_deg"_a, "gust_inputs"_a = std::vector<std::string>(), "isa"_a = false,
-         "wind_north"_a = 0.0, "wind_east"_a = 0.0)
-      .def("add_apparent_mass", [](System& s, const std::string& name, int canopy, const Vector3& cg, const Matrix3& axes,
-                                   nb::handle scale, nb::handle a_star, nb::handle t_star, nb::handle rho, nb::handle b, nb::handle c) {
-        check_body_or_world(s, canopy, name);
-        auto e = std::make_shared<ApparentMass>();
-        e->name = name; e->canopy = canopy; e->canopy_cg = cg; e->canopy_axes = axes;
-        e->scale = param_ref(s, scale); e->a_star = param_ref(s, a_star); e->t_star = param_ref(s, t_star);
-        e->rho = param_ref(s, rho); e->b = param_ref(s, b); e->c = param_ref(s, c);
-        add_force(s, e);
-      }, "name"_a, "canopy"_a, "canopy_cg"_a, "canopy_axes"_a, "scale"_a, "a_star"_a, "t_star"_a, "rho"_a, "b"_a, "c"_a)
-      .def("set_actuator", [](System& s, std::vector<std::string> channels, bool lag, bool play, nb::handle tau, nb::handle delay,
-                              nb::handle friction, nb::handle k_line) {
-        auto a = std::make_shared<Actuator>();
-        for (const auto& c : channels) a->channels.push_back(s.input_index(c));
-        a->has_lag = lag; a->has_play = play;
-        a->tau = param_ref(s, tau); a->delay = param_ref(s, delay); a->friction = param_ref(s, friction); a->k_line = param_ref(s, k_line);
-        s.actuator = a;
+      .def("set_actuator", [](System& s, const std::vector<std::string>& channels, bool lag, bool play, const FieldValue& tau,
+                              const FieldValue& delay, const FieldValue& friction, const FieldValue& k_line) {
+        SystemBuilder(s).set_actuator(channels, lag, play, tau, delay, friction, k_line);
       }, "channels"_a, "lag"_a, "play"_a, "tau"_a, "delay"_a, "friction"_a, "k_line"_a,
          "The actuator stage: commands delayed, lagged (lag) and passed through the line-guide play (play).")
       .def("add_user_force", [](System& s, const std::string& name, nb::callable law) {
-        auto e = std::make_shared<UserForce>();
-        e->name = name;
         // The integrator runs without the GIL: take it for each call of the Python law.
-        e->law = [law](double t, const VectorX& q, const VectorX& v, const VectorX& u, const VectorX& p, MatrixX& F, VectorX& tau) {
+        SystemBuilder(s).add_user_force(name, [law](double t, const VectorX& q, const VectorX& v, const VectorX& u,
+                                                    const VectorX& p, MatrixX& F, VectorX& tau) {
           nb::gil_scoped_acquire gil;
-          nb::object r = law(t, q, v, u, p);
-          auto pair = nb::cast<std::pair<MatrixX, VectorX>>(r);
-          F = pair.first;
-          tau = pair.second;
-        };
-        add_force(s, e);
+          std::tie(F, tau) = nb::cast<std::pair<MatrixX, VectorX>>(law(t, q, v, u, p));
+        });
       }, "name"_a, "law"_a,
          "A force law in Python: law(t, q, v, u, p) -> (F (nbodies x 6, body frames), tau (nv)). Slow path, for experiments.")
       .def_prop_ro("n_aux", &System::n_aux);
@@ -289,5 +168,30 @@ void bind_system(nb::module_& m) {
   }, "system"_a, "data"_a, "t"_a, "q"_a, "v"_a, "u"_a, "params"_a);
   m.def("lock_relative_motion", &lock_relative_motion, "system"_a, "q_ref"_a);
   m.def("parafoil_parameter_names", &ParafoilAerodynamics::parameter_names);
+  nb::enum_<FieldType>(m, "FieldType", "What a field of an element kind holds (system_builder.hpp).")
+      .value("body", FieldType::Body)
+      .value("body_or_world", FieldType::BodyOrWorld)
+      .value("vector", FieldType::Vector)
+      .value("rotation", FieldType::Rotation)
+      .value("number", FieldType::Number)
+      .value("dof", FieldType::Dof)
+      .value("param", FieldType::Param)
+      .value("input", FieldType::Input)
+      .value("gusts", FieldType::Gusts)
+      .value("flag", FieldType::Flag)
+      .value("numbers", FieldType::Numbers);
+  nb::class_<ElementField>(m, "ElementField")
+      .def_ro("name", &ElementField::name)
+      .def_ro("type", &ElementField::type)
+      .def_ro("required", &ElementField::required)
+      .def_ro("default", &ElementField::default_value)
+      .def_ro("line", &ElementField::line);
+  nb::class_<ElementKind>(m, "ElementKind")
+      .def_ro("name", &ElementKind::name)
+      .def_ro("is_force", &ElementKind::is_force)
+      .def_ro("fields", &ElementKind::fields);
+  m.def("element_kinds", &element_kinds, nb::rv_policy::reference,
+        "Every constraint and force element kind with its fields: the one table the builder, the system text and "
+        "the model-file loader read.");
   m.def("locked_configuration", &locked_configuration, "full"_a, "locked"_a, "q"_a);
 }

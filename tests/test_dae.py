@@ -169,7 +169,8 @@ def test_bad_constraints_are_named():
     desc = ac.alex_system()
     b = desc.model.body_index("canopy")
     with pytest.raises(ac.ModelError, match="same body"):
-        desc.system.add_distance("bad", b, np.zeros(3), b, np.ones(3), 1.0)
+        desc.system.add_element("distance", "bad", dict(body_a=b, point_a=np.zeros(3), body_b=b, point_b=np.ones(3),
+                                                        length=1.0))
     # Impossible: a strap of 10 m between points 0.3 m apart on a 1.2 m chain.
     raw = dict(ac.alex_system().tree.raw)
     raw["constraint"] = [dict(c, length=10.0) if c["name"] == "shoulder_strap" else c for c in raw["constraint"]]

@@ -52,8 +52,23 @@ def test_every_element_type_is_documented(kind):
     assert documented(kind, DOC), f"docs/model-format.md does not document the type '{kind}'"
 
 
-def test_every_aerodynamic_coefficient_and_atmosphere_is_documented():
+def test_every_atmosphere_is_documented():
     section = force_section("parafoil_aero")
-    missing = [n for n in ac._core.parafoil_parameter_names() if not documented(n, section)]
-    missing += [a for a in KEYS["element_names"]["atmosphere"] if not documented(a, section)]
+    missing = [a for a in KEYS["element_names"]["atmosphere"] if not documented(a, section)]
     assert not missing, f"the parafoil_aero section of docs/model-format.md lacks {missing}"
+
+
+@pytest.mark.parametrize("table", ELEMENT_TABLES)
+def test_every_element_type_is_a_kind_of_the_builder(table):
+    """The model file's types are the C++ kinds (one spelling), constraints among constraints."""
+    kinds = {k.name: k.is_force for k in ac._core.element_kinds()}
+    for kind in (k for k in KEYS[table] if k != "common"):
+        assert kinds.get(kind) == (table == "force"), f"{table} type '{kind}' is not a {table} kind of the builder"
+
+
+def test_every_number_field_of_a_force_kind_is_documented():
+    """A force entry takes each number field of its kind by name (parafoil_aero: every coefficient)."""
+    for kind in (k for k in ac._core.element_kinds() if k.is_force):
+        section = force_section(kind.name)
+        missing = [f.name for f in kind.fields if f.type == ac._core.FieldType.param and not documented(f.name, section)]
+        assert not missing, f"the {kind.name} section of docs/model-format.md lacks {missing}"

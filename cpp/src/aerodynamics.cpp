@@ -13,9 +13,9 @@ double isa_density(double h) {
 Vector3 WindModel::at(const VectorX& p, const VectorX& u, double heading) const {
   const double from = from_deg(p) * M_PI / 180.0;
   Vector3 w(-speed(p) * std::cos(from) + north(p), -speed(p) * std::sin(from) + east(p), 0.0);  // blowing from `from`
-  if (gust_u >= 0) {
+  if (gusts[0] >= 0) {
     const double ch = std::cos(heading), sh = std::sin(heading);
-    const double gu = u[gust_u], gv = u[gust_v], gw = u[gust_w];
+    const double gu = u[gusts[0]], gv = u[gusts[1]], gw = u[gusts[2]];
     w += Vector3(ch * gu - sh * gv, sh * gu + ch * gv, gw);
   }
   return w;

@@ -6,9 +6,10 @@
 #include <cerrno>
 #include <cstdlib>
 #include <sstream>
+#include <type_traits>
 
-#include "alexcore/aerodynamics.hpp"
 #include "alexcore/serialization.hpp"
+#include "element_fields.hpp"
 
 namespace alexcore {
 
@@ -127,96 +128,103 @@ class Reader {
   int line_no_;
 };
 
+// Writes an element's fields line by line (element_fields.hpp).
+class FieldWriter {
+ public:
+  explicit FieldWriter(Writer& w) : w_(w) {}
+  void line(const char* key) {
+    if (started_) w_.end();
+    started_ = true;
+    w_.key(key);
+  }
+  template <class T>
+  void operator()(FieldType, const std::string&, const T& member, element_fields::Need) {
+    if constexpr (std::is_same_v<T, bool>) w_ << int(member);
+    else if constexpr (std::is_same_v<T, std::array<int, 3>>) w_ << member[0] << member[1] << member[2];
+    else w_ << member;
+  }
+  void finish() { w_.end(); }
+
+ private:
+  Writer& w_;
+  bool started_ = false;
+};
+
+// Reads an element's fields line by line, each within the model's bodies, inputs and parameters.
+class FieldReader {
+ public:
+  FieldReader(Reader& r, int np, int nb, int ni) : r_(r), np_(np), nb_(nb), ni_(ni) {}
+  void line(const char* key) {
+    if (started_) r_.done();
+    started_ = true;
+    r_.line(key);
+  }
+  template <class T>
+  void operator()(FieldType type, const std::string&, T& member, element_fields::Need) {
+    if constexpr (std::is_same_v<T, int>) member = integer(type);
+    else if constexpr (std::is_same_v<T, ParamRef>) member = r_.ref(np_);
+    else if constexpr (std::is_same_v<T, double>) member = r_.num();
+    else if constexpr (std::is_same_v<T, bool>) member = r_.integer(0, 1);
+    else if constexpr (std::is_same_v<T, Vector3>) member = r_.vec3();
+    else if constexpr (std::is_same_v<T, Matrix3>) member = r_.mat3();
+    else if constexpr (std::is_same_v<T, VectorX>) member = r_.vecx();
+    else for (int& channel : member) channel = r_.integer(-1, ni_ - 1);  // the gusts
+  }
+  void finish() { r_.done(); }
+
+ private:
+  int integer(FieldType type) {
+    switch (type) {
+      case FieldType::BodyOrWorld: return r_.integer(-1, nb_ - 1);
+      case FieldType::Body: return r_.integer(0, nb_ - 1);
+      case FieldType::Input: return r_.integer(0, ni_ - 1);
+      default: return r_.integer(0, 5);  // a dof
+    }
+  }
+  Reader& r_;
+  int np_, nb_, ni_;
+  bool started_ = false;
+};
+
 void write_force(Writer& w, const ForceElement& f) {
   const std::string& name = token(f.name, "force element");
-  if (auto* e = dynamic_cast<const JointSpringDamper*>(&f)) {
-    w.out << "force joint_spring_damper " << name << '\n';
-    (w.key("joint") << e->body << e->dof).end();
-    (w.key("law") << e->stiffness << e->damping << e->q_ref).end();
-  } else if (auto* e = dynamic_cast<const PointSpringDamper*>(&f)) {
-    w.out << "force point_spring_damper " << name << '\n';
-    (w.key("points") << e->body_a << e->a << e->body_b << e->b).end();
-    (w.key("law") << e->stiffness << e->damping << e->rest_length << int(e->tension_only)).end();
-    (w.key("curve") << e->curve_x << e->curve_f).end();
-  } else if (auto* e = dynamic_cast<const ControlLine*>(&f)) {
-    w.out << "force control_line " << name << '\n';
-    (w.key("points") << e->body_a << e->a << e->body_b << e->b).end();
-    (w.key("law") << e->input << e->F0 << e->k << e->gain).end();
-  } else if (auto* e = dynamic_cast<const ParafoilAerodynamics*>(&f)) {
-    w.out << "force parafoil_aerodynamics " << name << '\n';
-    (w.key("bodies") << e->canopy << e->capsule << e->canopy_cg << e->canopy_axes).end();
-    (w.key("inputs") << e->delta_l << e->delta_r << int(e->isa)).end();
-    (w.key("wind") << e->wind.speed << e->wind.from_deg << e->wind.north << e->wind.east << e->wind.gust_u
-                   << e->wind.gust_v << e->wind.gust_w).end();
-    w.key("coefficients");
-    for (const ParamRef& r : e->coef) w << r;
-    w.end();
-  } else if (auto* e = dynamic_cast<const ApparentMass*>(&f)) {
-    w.out << "force apparent_mass " << name << '\n';
-    (w.key("bodies") << e->canopy << e->canopy_cg << e->canopy_axes << e->tau).end();
-    (w.key("law") << e->scale << e->a_star << e->t_star << e->rho << e->b << e->c).end();
-  } else {
+  bool known = false;
+  element_fields::for_each_kind([&](const char* kind, auto element) {
+    using E = decltype(element);
+    if constexpr (std::is_base_of_v<ForceElement, E>) {
+      const auto* e = dynamic_cast<const E*>(&f);
+      if (!e) return;
+      known = true;
+      w.out << "force " << kind << ' ' << name << '\n';
+      element = *e;
+      FieldWriter fields(w);
+      element_fields::fields(element, fields);
+      fields.finish();
+    }
+  });
+  if (!known)
     throw ModelError("force element '" + f.name + "': a user-defined force (a Python callable) cannot be serialized");
-  }
 }
 
-// Body indices (-1: world) and input channels are checked against the model (nb bodies, ni inputs).
-std::shared_ptr<ForceElement> read_force(Reader& r, const std::string& type, int np, int nb, int ni) {
-  const auto body = [&](bool world_ok) { return r.integer(world_ok ? -1 : 0, nb - 1); };
-  const auto input = [&](bool none_ok) { return r.integer(none_ok ? -1 : 0, ni - 1); };
-  const auto points = [&](auto& e) {  // "points body_a a body_b b" of a two-point element
-    r.line("points");
-    e.body_a = body(true), e.a = r.vec3(), e.body_b = body(true), e.b = r.vec3();
-  };
-  if (type == "joint_spring_damper") {
-    auto e = std::make_shared<JointSpringDamper>();
-    r.line("joint");
-    e->body = body(false), e->dof = r.integer(0, 5);
-    r.line("law");
-    e->stiffness = r.ref(np), e->damping = r.ref(np), e->q_ref = r.ref(np);
-    return e;
-  }
-  if (type == "point_spring_damper") {
-    auto e = std::make_shared<PointSpringDamper>();
-    points(*e);
-    r.line("law");
-    e->stiffness = r.ref(np), e->damping = r.ref(np), e->rest_length = r.ref(np), e->tension_only = r.integer(0, 1);
-    r.line("curve");
-    e->curve_x = r.vecx(), e->curve_f = r.vecx();
-    return e;
-  }
-  if (type == "control_line") {
-    auto e = std::make_shared<ControlLine>();
-    points(*e);
-    r.line("law");
-    e->input = input(false), e->F0 = r.ref(np), e->k = r.ref(np), e->gain = r.ref(np);
-    return e;
-  }
-  if (type == "parafoil_aerodynamics") {
-    auto e = std::make_shared<ParafoilAerodynamics>();
-    r.line("bodies");
-    e->canopy = body(false), e->capsule = body(false), e->canopy_cg = r.vec3(),
-    e->canopy_axes = r.mat3();
-    r.line("inputs");
-    e->delta_l = input(false), e->delta_r = input(false), e->isa = r.integer(0, 1);
-    r.line("wind");
-    e->wind.speed = r.ref(np), e->wind.from_deg = r.ref(np), e->wind.north = r.ref(np), e->wind.east = r.ref(np);
-    e->wind.gust_u = input(true), e->wind.gust_v = input(true),
-    e->wind.gust_w = input(true);
-    r.line("coefficients");
-    for (ParamRef& c : e->coef) c = r.ref(np);
-    return e;
-  }
-  if (type == "apparent_mass") {
-    auto e = std::make_shared<ApparentMass>();
-    r.line("bodies");
-    e->canopy = body(false), e->canopy_cg = r.vec3(), e->canopy_axes = r.mat3(), e->tau = r.num();
-    r.line("law");
-    e->scale = r.ref(np), e->a_star = r.ref(np), e->t_star = r.ref(np), e->rho = r.ref(np), e->b = r.ref(np),
-    e->c = r.ref(np);
-    return e;
-  }
-  r.fail("unknown force element type '" + type + "'");
+// Body indices (-1: world) and input channels are checked against the model (nb bodies, ni inputs), then the
+// element as the builder checks it.
+std::shared_ptr<ForceElement> read_force(Reader& r, const std::string& type, int np, const Model& model, int ni) {
+  std::shared_ptr<ForceElement> out;
+  element_fields::for_each_kind([&](const char* kind, auto element) {
+    using E = decltype(element);
+    if constexpr (std::is_base_of_v<ForceElement, E>) {
+      if (type != kind) return;
+      FieldReader fields(r, np, model.nbodies(), ni);
+      element_fields::fields(element, fields);
+      fields.finish();
+      element_fields::check(element, model, [&](const std::string& field, const std::string& what) {
+        r.fail(field + ": " + what);
+      });
+      out = std::make_shared<E>(std::move(element));
+    }
+  });
+  if (!out) r.fail("unknown force element type '" + type + "'");
+  return out;
 }
 
 const char* primitive_name(PrimitiveType t) {
@@ -316,9 +324,7 @@ System deserialize_system(const std::string& text) {
     r.line("force");
     const std::string type = r.word(), name = r.word();
     r.context = "force element '" + name + "'";
-    auto f = read_force(r, type, n_params, nb, n_inputs);
-    if (auto* j = dynamic_cast<JointSpringDamper*>(f.get()); j && j->dof >= sys.model.joints[j->body].nv)
-      r.fail("joint of body " + std::to_string(j->body) + " has no dof " + std::to_string(j->dof));
+    auto f = read_force(r, type, n_params, sys.model, n_inputs);
     f->name = name;
     sys.forces.push_back(f);
     r.context.clear();

@@ -12,6 +12,9 @@ from .keys import check_table
 from .config import DATA_DIR, settings
 from .model import ModelDescription, ModelFileError, _Resolver, keys, load_model, number, tables, text
 
+# The constraint and force element kinds with their fields (C++ system_builder.hpp): the one table.
+_KINDS = {kind.name: kind for kind in _core.element_kinds()}
+
 
 @dataclass
 class SimulationResult:
@@ -33,9 +36,12 @@ class SystemDescription:
     parameter_sets: dict[str, dict] = field(default_factory=dict)  # named overrides (e.g. "mechanism")
 
     def add(self, element: dict, where: str = "") -> None:
-        """Adds a resolved constraint or force element (dict as load_system makes them)."""
+        """Adds a resolved constraint or force element (dict as load_system makes them: its type, its name
+        and the fields of its kind)."""
+        kind = _KINDS.get(element["type"])
+        fields = {f.name: element[f.name] for f in kind.fields if f.name in element} if kind else {}
         try:
-            _add_to_core(self.system, element)
+            self.system.add_element(element["type"], element["name"], fields)
         except ValueError as e:
             raise ModelFileError(f"{self.tree.source}: {where or element.get('name')}: {e}") from None
         self.elements.append(element)
@@ -97,36 +103,6 @@ def _value(raw_value, params: set, where: str, source: str):
     return number(raw_value, f"{source}: {where} (a number or a parameter name)")
 
 
-def _add_to_core(sys: _core.System, e: dict):
-    """Adds one resolved constraint or force element to the C++ System."""
-    kind = e["type"]
-    if kind == "coincident":
-        sys.add_coincident(e["name"], e["body_a"], e["point_a"], e["body_b"], e["point_b"])
-    elif kind == "distance":
-        sys.add_distance(e["name"], e["body_a"], e["point_a"], e["body_b"], e["point_b"], e["length"])
-    elif kind == "hinge":
-        sys.add_hinge(e["name"], e["body_a"], e["point_a"], e["axis_a"], e["body_b"], e["point_b"], e["axis_b"])
-    elif kind == "weld":
-        sys.add_weld(e["name"], e["body_a"], e["body_b"], e["R_ba"], e["t_ba"])
-    elif kind == "joint_spring_damper":
-        sys.add_joint_spring_damper(e["name"], e["body"], e["dof"], e["stiffness"], e["damping"], e["q_ref"])
-    elif kind == "point_spring_damper":
-        sys.add_point_spring_damper(e["name"], e["body_a"], e["point_a"], e["body_b"], e["point_b"], e["stiffness"],
-                                    e["damping"], e["rest_length"], e["tension_only"], e["curve_x"], e["curve_f"])
-    elif kind == "control_line":
-        sys.add_control_line(e["name"], e["body_a"], e["point_a"], e["body_b"], e["point_b"], e["input"], e["F0"], e["k"],
-                             e.get("gain", 1.0))
-    elif kind == "parafoil_aero":
-        sys.add_parafoil_aerodynamics(e["name"], e["canopy"], e["canopy_cg"], e["canopy_axes"], e["capsule"],
-                                      e["coefficients"], e["delta_l"], e["delta_r"], e["wind_speed"], e["wind_from_deg"],
-                                      e["gusts"], e["isa"], e.get("wind_north", 0.0), e.get("wind_east", 0.0))
-    elif kind == "apparent_mass":
-        sys.add_apparent_mass(e["name"], e["canopy"], e["canopy_cg"], e["canopy_axes"], e["scale"], e["a_star"],
-                              e["t_star"], e["rho"], e["b"], e["c"])
-    else:
-        raise ModelFileError(f"unknown element type {kind!r}")
-
-
 def _strings(value, where: str) -> list[str]:
     if not (isinstance(value, list) and all(isinstance(v, str) for v in value)):
         raise ModelFileError(f"{where}: must be a list of names, got {value!r}")
@@ -146,15 +122,20 @@ def _numbers(value, where: str) -> np.ndarray:
     return np.array([number(x, where) for x in value], dtype=float)
 
 
+def _param_fields(kind: str) -> list:
+    """The fields of a kind that take a number or a parameter name."""
+    return [f for f in _KINDS[kind].fields if f.type == _core.FieldType.param]
+
+
 def _element_keys(entry: dict, table: str, where: str, src: str) -> None:
     """A [[constraint]] or [[force]] entry: its type known and its keys those of that type
-    (data/model_keys.toml; a parafoil_aero force also takes the aerodynamic coefficients)."""
+    (data/model_keys.toml) or a number field of its kind (a parafoil_aero force: the coefficients)."""
     kinds = {k: v for k, v in settings("model_keys")[table].items() if k != "common"}
     kind = entry.get("type")
     if not isinstance(kind, str) or kind not in kinds:
         raise ModelFileError(f"{src}: {where}: unknown {table} type {kind!r} ({', '.join(kinds)})")
-    extra = list(_core.parafoil_parameter_names()) if kind == "parafoil_aero" else []
-    keys(entry, settings("model_keys")[table]["common"] + kinds[kind] + extra, f"{src}: {where} ({kind})")
+    known = settings("model_keys")[table]["common"] + kinds[kind] + [f.name for f in _param_fields(kind)]
+    keys(entry, list(dict.fromkeys(known)), f"{src}: {where} ({kind})")
     spec = settings("model_keys")["element_names"]
     for key in spec["name"]:
         if key in entry:
@@ -220,6 +201,8 @@ def load_system(path_or_dict=None, source: str | None = None) -> SystemDescripti
             continue
         kind = f.get("type")
         val = lambda key, default=0.0: _value(f.get(key, default), params, f"{where}.{key}", src)
+        # Each number field: the entry's constant or parameter name, else the kind's default.
+        numbers = lambda: {p.name: val(p.name, p.default) for p in _param_fields(kind)}
         if kind == "joint_spring_damper":
             for jname in f.get("joints", [f.get("joint")]):
                 if jname not in tree.model.body_names:
@@ -230,35 +213,30 @@ def load_system(path_or_dict=None, source: str | None = None) -> SystemDescripti
                     if isinstance(dof, bool) or not isinstance(dof, int):
                         raise ModelFileError(f"{src}: {where}.dof must be an integer or a list of them, got {dofs!r}")
                     desc.add(dict(type=kind, name=f.get("name", f"{jname}_spring_damper_{dof}"), body=b, dof=dof,
-                                  stiffness=val("stiffness"), damping=val("damping"), q_ref=val("q_ref")), where)
+                                  **numbers()), where)
         elif kind == "point_spring_damper":
             e = dict(type=kind, name=f.get("name", where), **two_sites(f, where))
             curve = keys(f.get("curve", {}), settings("model_keys")["curve"], f"{src}: {where}.curve")
-            e.update(stiffness=val("stiffness"), damping=val("damping"),
-                     rest_length=_value(f.get("rest_length", e["design_length"]), params, f"{where}.rest_length", src),
+            e.update(numbers())
+            e.update(rest_length=_value(f.get("rest_length", e["design_length"]), params, f"{where}.rest_length", src),
                      tension_only=_flag(f, "tension_only", False, f"{src}: {where}"),
                      curve_x=_numbers(curve.get("x", []), f"{src}: {where}.curve.x"),
                      curve_f=_numbers(curve.get("f", []), f"{src}: {where}.curve.f"))
             desc.add(e, where)
         elif kind == "control_line":
             desc.add(dict(type=kind, name=f.get("name", where), **two_sites(f, where), input=f.get("input", ""),
-                          F0=val("F0"), k=val("k"), gain=val("gain", 1.0)), where)
+                          **numbers()), where)
         elif kind in ("parafoil_aero", "apparent_mass"):
             canopy = f.get("canopy", "canopy")
             if canopy not in tree.model.body_names:
                 raise ModelFileError(f"{src}: {where} names unknown body '{canopy}'")
             cg_site = tree.site(f.get("canopy_cg", "canopy_cg"))
             e = dict(type=kind, name=f.get("name", kind), canopy=desc.body(canopy), canopy_cg=cg_site.p,
-                     canopy_axes=np.eye(3))
+                     canopy_axes=np.eye(3), **numbers())
             if kind == "parafoil_aero":
                 e.update(capsule=desc.body(f.get("capsule", "capsule")), delta_l=f.get("delta_l", "delta_l"),
-                         delta_r=f.get("delta_r", "delta_r"), wind_speed=val("wind_speed"),
-                         wind_from_deg=val("wind_from_deg"), wind_north=val("wind_north"), wind_east=val("wind_east"),
-                         gusts=list(f.get("gusts", [])),
-                         isa=f.get("atmosphere", "constant") == "isa",
-                         coefficients={k: val(k, k) for k in _core.parafoil_parameter_names()})
-            else:
-                e.update({k: val(k, k) for k in ("scale", "a_star", "t_star", "rho", "b", "c")})
+                         delta_r=f.get("delta_r", "delta_r"), gusts=list(f.get("gusts", [])),
+                         isa=f.get("atmosphere", "constant") == "isa")
             desc.add(e, where)
         else:
             raise ModelFileError(f"{src}: {where}: unknown force type {kind!r}")

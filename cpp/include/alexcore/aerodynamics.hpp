@@ -16,7 +16,7 @@ double isa_density(double altitude_m);
 struct WindModel {
   ParamRef speed, from_deg;
   ParamRef north, east;  // added components [m/s] (what a fit estimates: linear, well scaled)
-  int gust_u = -1, gust_v = -1, gust_w = -1;  // input channels, -1: none
+  std::array<int, 3> gusts = {-1, -1, -1};  // input channels of the gusts (u, v, w), -1: none
   Vector3 at(const VectorX& p, const VectorX& u, double capsule_heading) const;
 };
 
