@@ -1,8 +1,9 @@
 // Adds loop constraints, force elements and the actuator stage to a System,
 // checking every field against the system (bodies, inputs and parameters
-// exist, lengths are positive, ...): the one path by which model files,
-// Python and the system text build a System. Each element kind's fields are
-// listed once (element_kinds()); the builder, the system text and the Python
+// exist, lengths are positive, ...): the path by which model files and Python
+// build a System. Each element kind's fields are listed once
+// (element_kinds()); the builder, the system text (which reads each force
+// element through them and checks it as the builder does) and the Python
 // loader all read that table.
 #pragma once
 
