@@ -41,13 +41,13 @@ def main():
     tw_ref = np.array([twist(desc, q) for q in ref.q])
     def run_ours(rtol):
         runs = [desc.simulate(t, q0=q0, params=mech, rtol=rtol, atol_q=1e-2 * rtol, atol_v=rtol) for _ in range(3)]
-        best = min(runs, key=lambda r: r.stats["wall_s"])
+        best = min(runs, key=lambda r: r.stats.wall_s)
         return best, np.sqrt(np.mean((np.array([twist(desc, q) for q in best.q]) - tw_ref) ** 2))
 
     ours, err_ours = run_ours(1e-6)
-    wall = ours.stats["wall_s"]
+    wall = ours.stats.wall_s
     print(f"alexcore IDAS (rtol 1e-6): {wall:.3f} s wall, real-time factor {DURATION / wall:.0f}, "
-          f"{ours.stats['steps']} steps, twist RMS error {err_ours:.2e} rad, drift {ours.stats['max_drift_m']:.1e} m")
+          f"{ours.stats.steps} steps, twist RMS error {err_ours:.2e} rad, drift {ours.stats.max_drift_m:.1e} m")
     for dt in (1e-3, 5e-4, 2.5e-4, 1.25e-4):
         xml, ctrl = system_to_mjcf(desc, params=mech, timestep=dt, solref=f"{4 * dt} 1")
         xml = xml.replace('integrator="RK4"', 'integrator="implicitfast"')
@@ -74,9 +74,9 @@ def main():
         matched, err_m = run_ours(rtol)
         if err_m <= err:
             break
-    w = matched.stats["wall_s"]
+    w = matched.stats.wall_s
     print(f"alexcore at MuJoCo's accuracy (rtol {rtol:.0e}): {w:.3f} s wall, real-time factor {DURATION / w:.0f}, "
-          f"twist RMS error {err_m:.2e} rad, drift {matched.stats['max_drift_m']:.1e} m, "
+          f"twist RMS error {err_m:.2e} rad, drift {matched.stats.max_drift_m:.1e} m, "
           f"time ratio MuJoCo (dt {dt:.2e}) / alexcore {mj_wall / w:.0f}")
     exe = ROOT / "build/bench/bench_dae"
     if exe.exists():

@@ -42,9 +42,9 @@ def main():
     print(f"  DAE simulation (IDAS)   {best['dae']:7.3f} s wall  ({duration / best['dae']:.0f}x real time)")
     print(f"  sensor model (measure)  {best['measure']:7.3f} s wall")
     print(f"  total                   {best['total']:7.3f} s wall, real-time factor {rtf:.0f}")
-    print(f"  DAE stats: {s['steps']} steps, {s['residual_evals']} residual evaluations, "
-          f"{s['jacobian_evals']} Jacobian evaluations, {s['error_test_fails']} error-test and "
-          f"{s['nonlinear_fails']} nonlinear failures")
+    print(f"  DAE stats: {s.steps} steps, {s.residual_evals} residual evaluations, "
+          f"{s.jacobian_evals} Jacobian evaluations, {s.error_test_fails} error-test and "
+          f"{s.nonlinear_fails} nonlinear failures")
     print(f"target >= 500x real time: {'met' if rtf >= 500 else 'NOT met'} ({rtf:.0f}x)")
 
 

@@ -9,25 +9,24 @@ namespace nb = nanobind;
 using namespace nb::literals;
 using namespace alexcore;
 
-namespace {
-nb::dict steady_state_dict(const SteadyState& st) {
-  nb::dict d;
-  d["q"] = st.q; d["v"] = st.v; d["lambda"] = st.lambda; d["residual"] = st.residual; d["iterations"] = st.iterations;
-  return d;
-}
-}  // namespace
-
 void bind_equilibrium(nb::module_& m) {
+  nb::class_<SteadyState>(m, "SteadyState", "A steady state (v' = 0, g = 0, G v = 0), read-only like Trajectory.")
+      .def_ro("q", &SteadyState::q)
+      .def_ro("v", &SteadyState::v)
+      .def_ro("constraint_forces", &SteadyState::lambda, "the multipliers lambda")
+      .def_ro("residual", &SteadyState::residual, "max |residual| (N, N m) of the dynamics rows")
+      .def_ro("iterations", &SteadyState::iterations);
+
   m.def("solve_steady_state", [](const System& s, const VectorX& p, const InputTable& in, const VectorX& q, const VectorX& v,
                                  std::vector<int> free_q, std::vector<int> free_v, double t, double tol, int max_iterations) {
     SteadyStateProblem pb{q, v, std::move(free_q), std::move(free_v), t, tol, max_iterations};
-    return steady_state_dict(solve_steady_state(s, p, in, pb));
+    return solve_steady_state(s, p, in, pb);
   }, "system"_a, "params"_a, "inputs"_a, "q"_a, "v"_a, "free_q"_a = std::vector<int>(), "free_v"_a = std::vector<int>(),
      "t"_a = 0.0, "tol"_a = 1e-10, "max_iterations"_a = 100,
      "Steady state (v' = 0, g = 0, G v = 0) by Levenberg-Marquardt over the free unknowns and lambda.");
   m.def("glide_trim", [](const System& s, const VectorX& p, const InputTable& in, const VectorX& q, const VectorX& v,
                          double t, int max_iterations) {
-    return steady_state_dict(glide_trim(s, p, in, q, v, t, max_iterations));
+    return glide_trim(s, p, in, q, v, t, max_iterations);
   }, "system"_a, "params"_a, "inputs"_a, "q"_a, "v"_a, "t"_a = 0.0, "max_iterations"_a = 200,
      "Glide trim: the steady state with the root's position and yaw held, its linear velocity, the rest of its "
      "attitude and the internal geometry free.");

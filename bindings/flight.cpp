@@ -29,10 +29,6 @@ void bind_flight(nb::module_& m) {
       }, "system"_a, "parameters"_a, "fitted"_a, "inputs"_a, "q0"_a, "v0"_a, "retrim"_a, "t_out"_a, "sensors"_a,
          "channels"_a, "options"_a, "sensor_parameters"_a = std::vector<std::string>(),
          "idas_sensitivities"_a = false, "sensitivity_threads"_a = 1)
-      .def("trajectory", [](const FlightOutputSimulator& s) {
-        const Trajectory& tr = s.last_trajectory();
-        nb::dict d;
-        d["t"] = tr.t; d["q"] = tr.q; d["v"] = tr.v; d["vdot"] = tr.vdot;
-        return d;
-      }, "The trajectory of the last simulate.");
+      .def("trajectory", &FlightOutputSimulator::last_trajectory, nb::rv_policy::copy,
+           "The trajectory of the last simulate (a copy: the next simulate overwrites it).");
 }

@@ -33,33 +33,17 @@ template <class E>
 void add_force(System& s, std::shared_ptr<E> e) {
   s.forces.push_back(std::move(e));
 }
-nb::dict trajectory_dict(const Trajectory& tr) {
-  nb::dict d, st;
-  d["t"] = tr.t;
-  d["q"] = tr.q;
-  d["v"] = tr.v;
-  d["vdot"] = tr.vdot;
-  d["z"] = tr.z;
-  d["lambda"] = tr.lambda;
-  st["steps"] = tr.stats.steps;
-  st["residual_evals"] = tr.stats.residual_evals;
-  st["jacobian_evals"] = tr.stats.jacobian_evals;
-  st["error_test_fails"] = tr.stats.error_test_fails;
-  st["nonlinear_fails"] = tr.stats.nonlinear_fails;
-  st["wall_s"] = tr.stats.wall_s;
-  st["max_drift_m"] = tr.stats.max_drift_m;
-  st["max_drift_rad"] = tr.stats.max_drift_rad;
-  d["stats"] = st;
-  nb::list sens;
-  for (const TrajectorySensitivity& ds : tr.sensitivities) {
-    nb::dict e;
-    e["q"] = ds.q;
-    e["v"] = ds.v;
-    e["vdot"] = ds.vdot;
-    sens.append(e);
-  }
-  d["sensitivities"] = sens;
-  return d;
+// Each field of SimulationStats, once: bound and listed by to_dict in this order.
+template <class Visit>
+void for_each_stat(Visit visit) {
+  visit("steps", &SimulationStats::steps);
+  visit("residual_evals", &SimulationStats::residual_evals);
+  visit("jacobian_evals", &SimulationStats::jacobian_evals);
+  visit("error_test_fails", &SimulationStats::error_test_fails);
+  visit("nonlinear_fails", &SimulationStats::nonlinear_fails);
+  visit("wall_s", &SimulationStats::wall_s);
+  visit("max_drift_m", &SimulationStats::max_drift_m);
+  visit("max_drift_rad", &SimulationStats::max_drift_rad);
 }
 }  // namespace
 
@@ -248,6 +232,41 @@ void bind_system(nb::module_& m) {
       .def_rw("max_wall_s", &SimulationOptions::max_wall_s)
       .def_rw("newton_coefficient", &SimulationOptions::newton_coefficient);
 
+  // Results as read-only fields, as Pinocchio binds Data: the arrays are views
+  // of the C++ result (F order, like Eigen), kept alive by it. lambda is a
+  // Python keyword: the multipliers are constraint_forces.
+  nb::class_<SimulationStats> stats(m, "SimulationStats", "The integrator's counters of one run (dae.hpp).");
+  for_each_stat([&](const char* name, auto field) { stats.def_ro(name, field); });
+  stats.def("to_dict", [](const SimulationStats& st) {
+    nb::dict d;
+    for_each_stat([&](const char* name, auto field) { d[name] = st.*field; });
+    return d;
+  }, "The fields as a dict, in their order (for JSON).");
+
+  nb::class_<TrajectorySensitivity>(m, "TrajectorySensitivity",
+                                    "d(q, v, vdot)/d(one parameter), sampled like the trajectory.")
+      .def_ro("q", &TrajectorySensitivity::q)
+      .def_ro("v", &TrajectorySensitivity::v)
+      .def_ro("vdot", &TrajectorySensitivity::vdot);
+
+  nb::class_<Trajectory>(m, "Trajectory", "A DAE run sampled at the output times (one row per sample).")
+      .def_ro("t", &Trajectory::t)
+      .def_ro("q", &Trajectory::q, "N x nq")
+      .def_ro("v", &Trajectory::v, "N x nv")
+      .def_ro("vdot", &Trajectory::vdot, "N x nv")
+      .def_ro("z", &Trajectory::z, "N x nz auxiliary states (actuator, filters)")
+      .def_ro("constraint_forces", &Trajectory::lambda, "N x nc multipliers lambda, in the units of the constraint rows")
+      .def_ro("stats", &Trajectory::stats)
+      .def_ro("sensitivities", &Trajectory::sensitivities, "one per requested parameter (sensitivity_parameters)");
+
+  nb::class_<ConsistentState>(m, "ConsistentState", "Initial values satisfying the constraints and the dynamics.")
+      .def_ro("q", &ConsistentState::q)
+      .def_ro("v", &ConsistentState::v)
+      .def_ro("z", &ConsistentState::z)
+      .def_ro("vdot", &ConsistentState::vdot)
+      .def_ro("zdot", &ConsistentState::zdot)
+      .def_ro("constraint_forces", &ConsistentState::lambda, "the multipliers lambda");
+
   m.def("simulate_dae", [](const System& s, const VectorX& p, const InputTable& in, const VectorX& q0, const VectorX& v0,
                            const VectorX& t_out, const SimulationOptions& opt, const VectorX& z0,
                            const std::vector<int>& sensitivity_parameters) {
@@ -257,17 +276,14 @@ void bind_system(nb::module_& m) {
       nb::gil_scoped_release release;  // user constraints re-acquire it through nb::callable
       tr = simulate(s, p, in, State{q0, v0, z0}, t_out, opt, req.parameters.empty() ? nullptr : &req);
     }
-    return trajectory_dict(tr);
+    return tr;
   }, "system"_a, "params"_a, "inputs"_a, "q0"_a, "v0"_a, "t_out"_a, "options"_a = SimulationOptions(),
      "z0"_a = VectorX(), "sensitivity_parameters"_a = std::vector<int>(),
      "Integrates the DAE from (q0, v0, z0) (z0 empty: auxiliary states at rest) and samples at t_out; with "
-     "sensitivity_parameters (indices into params) also d(q, v, vdot)/d(param) ('sensitivities', one dict each; "
+     "sensitivity_parameters (indices into params) also d(q, v, vdot)/d(param) ('sensitivities', one each; "
      "(q0, v0, z0) taken as independent of the parameters).");
   m.def("consistent_state", [](const System& s, const VectorX& p, const InputTable& in, double t0, const VectorX& q0, const VectorX& v0) {
-    const ConsistentState c = consistent_state(s, p, in, t0, q0, v0);
-    nb::dict d;
-    d["q"] = c.q; d["v"] = c.v; d["z"] = c.z; d["vdot"] = c.vdot; d["lambda"] = c.lambda;
-    return d;
+    return consistent_state(s, p, in, t0, q0, v0);
   }, "system"_a, "params"_a, "inputs"_a, "t0"_a, "q0"_a, "v0"_a);
   m.def("constraint_residual", [](const System& s, Data& d, const VectorX& q) {
     check_configuration(s.model, q);

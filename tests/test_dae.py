@@ -23,7 +23,7 @@ def displaced(desc, perturbation=(("harness_l", 0, 0.15), ("harness_r", 0, 0.15)
         dv[m.body(m.body_index(name))["idx_v"] + dof] = val
     q = ac.integrate(m, ac.neutral(m), dv)
     return ac._core.consistent_state(desc.system, desc.parameter_vector(), inputs_zero(desc.system), 0.0, q,
-                                     np.zeros(m.nv))["q"]
+                                     np.zeros(m.nv)).q
 
 
 def held_alex():
@@ -56,7 +56,7 @@ def test_free_fall_and_drift_over_120s():
     desc = ac.alex_system()
     t = np.arange(0.0, 120.0 + 1e-9, 0.02)
     r = desc.simulate(t, params=NO_AERO)
-    assert r.stats["max_drift_m"] < 1e-8 and r.stats["max_drift_rad"] < 1e-8
+    assert r.stats.max_drift_m < 1e-8 and r.stats.max_drift_rad < 1e-8
     m, d = desc.model, desc.model.create_data()
     com_z = []
     for q in r.q[::500]:
@@ -80,7 +80,7 @@ def test_conservative_case_conserves_energy():
     ke_max = max(ac.kinetic_energy(m, d, q, v) for q, v in zip(r.q, r.v))
     assert ke_max > 0.5                      # it really moves
     assert np.ptp(E) < 1e-4 * ke_max         # measured: 4e-5 over 120 s at rtol 1e-8
-    assert r.stats["max_drift_m"] < 1e-8
+    assert r.stats.max_drift_m < 1e-8
 
 
 def test_damping_dissipates():
@@ -222,11 +222,11 @@ def test_rigid_switch_locks_relative_motion():
 def test_suspended_equilibrium_and_modes():
     desc = ac.alex_system()
     held, st = suspended_equilibrium(desc, NO_AERO)
-    assert st["residual"] < 1e-8
+    assert st.residual < 1e-8
     # At rest: simulating from it does not move.
-    r = held.simulate([0.0, 5.0], q0=st["q"], params=NO_AERO)
+    r = held.simulate([0.0, 5.0], q0=st.q, params=NO_AERO)
     assert np.abs(r.v[-1]).max() < 1e-6
-    ms = modes(held, st["q"], params=NO_AERO)
+    ms = modes(held, st.q, params=NO_AERO)
     assert len(ms) == desc.model.nv - desc.system.n_constraint_rows - 6   # 6 dof welded away
     labels = [m["label"] for m in ms]
     assert labels[0] == "relative yaw (twist)" and 0.2 < ms[0]["freq_hz"] < 0.4   # paper: ~0.3 Hz
@@ -239,12 +239,12 @@ def test_linear_twist_frequency_matches_the_nonlinear_simulation():
     oscillates at the linear twist frequency."""
     desc = ac.alex_system()
     held, st = suspended_equilibrium(desc, NO_AERO)
-    twist_mode = modes(held, st["q"], params=NO_AERO)[0]
+    twist_mode = modes(held, st.q, params=NO_AERO)[0]
     m = held.model
     dv = np.zeros(m.nv)
     dv[m.body(m.body_index("lines_l"))["idx_v"] + 2] = 0.02
     q0 = ac._core.consistent_state(held.system, held.parameter_vector(), inputs_zero(held.system), 0.0,
-                                   ac.integrate(m, st["q"], dv), np.zeros(m.nv))["q"]
+                                   ac.integrate(m, st.q, dv), np.zeros(m.nv)).q
     t = np.arange(0.0, 60.0, 0.02)
     r = held.simulate(t, q0=q0, params=NO_AERO)
     tw = np.array([twist(held, q) for q in r.q])

@@ -73,7 +73,7 @@ def test_a_turn_after_a_long_trim_flies_as_with_a_step_cap():
     assert np.abs(r_free[t < 20.0]).max() < 1e-6
     assert np.abs(r_capped[-1]) > 0.05
     np.testing.assert_allclose(r_free, r_capped, atol=1e-3 * np.abs(r_capped).max())
-    assert free.stats["steps"] < capped.stats["steps"]
+    assert free.stats.steps < capped.stats.steps
 
 
 def test_relative_motion_in_the_papers_ranges(nominal, card_a):
@@ -304,15 +304,15 @@ def test_idas_sensitivities_match_central_differences(nominal):
         return ac._core.simulate_dae(fl.system, pv, inputs, x0.q, x0.v, t, opt, sensitivity_parameters=list(sens))
 
     params = ["CYb", "Cnda", "k_ctrl"]
-    got = run(p, [names.index(n) for n in params])["sensitivities"]
+    got = run(p, [names.index(n) for n in params]).sensitivities
     for k, name in enumerate(params):
         i = names.index(name)
         h = 1e-2 * abs(p[i])
         pp, pm = p.copy(), p.copy()
         pp[i] += h
         pm[i] -= h
-        fd = (run(pp, rtol=1e-10)["v"][:, :6] - run(pm, rtol=1e-10)["v"][:, :6]) / (2 * h)
-        err = np.abs(got[k]["v"][:, :6] - fd).max() / np.abs(fd).max()
+        fd = (run(pp, rtol=1e-10).v[:, :6] - run(pm, rtol=1e-10).v[:, :6]) / (2 * h)
+        err = np.abs(got[k].v[:, :6] - fd).max() / np.abs(fd).max()
         assert np.abs(fd).max() > 0 and err < 0.02, (name, err)
     with pytest.raises(ac.ModelError, match="sensitivity parameter index"):
         run(p, [len(names)])

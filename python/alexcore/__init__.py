@@ -12,7 +12,7 @@ import importlib as _importlib
 from types import ModuleType as _ModuleType
 
 from ._core import (Data, InputTable, Model, ModelBuilder, ModelError, SimulationError, SimulationOptions, System,
-                    lock_relative_motion, simulate_dae)
+                    Trajectory, lock_relative_motion, simulate_dae)
 from ._version import __version__
 # The multibody functions, with ModelError naming a malformed argument (alexcore.multibody).
 from .multibody import (aba, body_jacobian, crba, difference, forward_kinematics, integrate, kinetic_energy,
@@ -20,7 +20,7 @@ from .multibody import (aba, body_jacobian, crba, difference, forward_kinematics
                         point_position, point_velocity, potential_energy, rnea, tangent_map)
 from .multibody import aba_derivatives, rnea_derivatives
 from .model import ModelDescription, ModelFileError, alex_model, alex_model_description, load_model, to_mjcf
-from .system import SimulationResult, SystemDescription, alex_system, load_system
+from .system import SystemDescription, alex_system, load_system
 
 # Flight-path reconstruction in the core (docs/reconstruction.md); model and system files in the
 # C++ text format (serialize_model): Model.save / Model.load; sensor model and Dryden turbulence.

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import copy
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -39,17 +39,6 @@ class TrimState:
     relative_position: np.ndarray   # canopy CG in capsule axes
     delta_l: float = 0.0
     delta_r: float = 0.0
-
-
-@dataclass
-class FlightTrajectory:
-    t: np.ndarray
-    q: np.ndarray
-    v: np.ndarray
-    vdot: np.ndarray
-    z: np.ndarray
-    inputs: _core.InputTable
-    stats: dict = field(default_factory=dict)
 
 
 def apply_process_effects(raw: dict, effects) -> dict:
@@ -152,10 +141,8 @@ class Flight:
         return list(self.description.groups["lateral"])
 
     def parameter_vector(self, overrides: dict | None = None) -> np.ndarray:
-        p = np.array(self.system.parameter_values, dtype=float)
-        for name, value in {**self._overrides, **(overrides or {})}.items():
-            p[self.system.parameter_index(name)] = value
-        return p
+        """The model's values with the flight's overrides, then these (the rigid system has the same parameters)."""
+        return self.description.parameter_vector({**self._overrides, **(overrides or {})})
 
     @property
     def is_rigid(self) -> bool:
@@ -215,8 +202,8 @@ class Flight:
         v0 = np.zeros(m.nv)
         v0[:3] = [9.6, 0.0, 4.8]
         st = _core.glide_trim(self.system, p, inputs, q0, v0)
-        q = _rotate_heading(st["q"], heading - _heading(st["q"]))
-        return self._trim_report(q, st["v"], p, inputs, delta_l, delta_r)
+        q = _rotate_heading(st.q, heading - _heading(st.q))
+        return self._trim_report(q, st.v, p, inputs, delta_l, delta_r)
 
     def _trim_report(self, q, v, p, inputs, delta_l, delta_r) -> TrimState:
         m = self.system.model
@@ -235,7 +222,7 @@ class Flight:
 
     # Simulation ---------------------------------------------------------
     def simulate(self, t, delta_l, delta_r, x0: TrimState | None = None, seed: int = 0, params: dict | None = None,
-                 **options) -> FlightTrajectory:
+                 **options) -> _core.Trajectory:
         """Fly the commanded strokes from a trim (default: trim at the first strokes)."""
         t = np.asarray(t, float)
         delta_l = np.broadcast_to(np.asarray(delta_l, float), t.shape)
@@ -246,13 +233,7 @@ class Flight:
         inputs = self.input_table(t, delta_l, delta_r, self.gusts(t, x0, seed))
         q0 = x0.q if not self.is_rigid else _core.locked_configuration(self.description.system, self.system, x0.q)
         v0 = x0.v if not self.is_rigid else np.concatenate([x0.v[:6]])
-        opt = _core.SimulationOptions()
-        for k, val in options.items():
-            if not hasattr(opt, k):
-                raise ValueError(f"unknown simulation option '{k}'")
-            setattr(opt, k, val)
-        r = _core.simulate_dae(self.system, p, inputs, q0, v0, t, opt)
-        return FlightTrajectory(r["t"], r["q"], r["v"], r["vdot"], r["z"], inputs, r["stats"])
+        return self.description.simulate(t, inputs, q0, v0, params=p, system=self.system, **options)
 
 
 def _heading(q) -> float:

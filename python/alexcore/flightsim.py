@@ -158,7 +158,7 @@ def simulate_record(source: Card | Record | str, duration: float | None = None, 
                              "glide_ratio": float(trim.glide_ratio), "alpha_rad": float(trim.alpha)}},
         "simulator": settings("flightsim")["simulator"],
         # Without the wall-clock time: the same command and seed write the same bytes.
-        "simulation_stats": _jsonable({k: v for k, v in traj.stats.items() if k != "wall_s"}),
+        "simulation_stats": _jsonable({k: v for k, v in traj.stats.to_dict().items() if k != "wall_s"}),
     }
     say(f"simulate: done in {time.perf_counter() - started:.1f} s")
     return record, truth

@@ -14,16 +14,6 @@ from .model import ModelDescription, ModelFileError, _Resolver, keys, load_model
 
 
 @dataclass
-class SimulationResult:
-    t: np.ndarray
-    q: np.ndarray
-    v: np.ndarray
-    vdot: np.ndarray
-    constraint_forces: np.ndarray
-    stats: dict
-
-
-@dataclass
 class SystemDescription:
     """A model file resolved: the tree, the C++ System and its defaults."""
     tree: ModelDescription
@@ -63,7 +53,7 @@ class SystemDescription:
         return -1 if name == "world" else self.model.body_index(name)
 
     def simulate(self, t_out, inputs: _core.InputTable | None = None, q0=None, v0=None,
-                 params: dict | np.ndarray | None = None, system=None, **options) -> SimulationResult:
+                 params: dict | np.ndarray | None = None, system=None, **options) -> _core.Trajectory:
         """Integrate from (q0, v0) (default: design configuration at rest) and
         sample at t_out. options: rtol, atol_q, atol_v, max_step, max_steps, max_wall_s, newton_coefficient."""
         system = system or self.system
@@ -80,8 +70,7 @@ class SystemDescription:
             if not hasattr(opt, k):
                 raise ValueError(f"unknown simulation option '{k}'")
             setattr(opt, k, val)
-        r = _core.simulate_dae(system, p, inputs, q0, v0, t_out, opt)
-        return SimulationResult(r["t"], r["q"], r["v"], r["vdot"], r["lambda"], r["stats"])
+        return _core.simulate_dae(system, p, inputs, q0, v0, t_out, opt)
 
     def rigid(self, q_ref=None) -> _core.System:
         """The rigid switch: relative motion locked at q_ref (default: design)."""

@@ -26,7 +26,7 @@ def run(args):
         desc = load_system(args.model)
         mechanism = desc.parameter_sets.get("mechanism", {})
         held, st = suspended_equilibrium(desc, mechanism)
-        result = modes(held, st["q"], params=mechanism)
+        result = modes(held, st.q, params=mechanism)
         title = "suspended: canopy held, gravity, no aerodynamics"
     print(f"{'f [Hz]':>8} {'damping':>8}  label   ({title})")
     for mo in result:
