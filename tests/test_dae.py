@@ -50,6 +50,21 @@ def test_alex_table3_structure():
     assert {"control_line_l", "control_line_r"} <= set(desc.system.force_names)
 
 
+def test_the_trajectory_is_typed_and_read_only():
+    """simulate returns the bound C++ Trajectory: read-only fields, one row per sample, the
+    multipliers as constraint_forces, the counters as SimulationStats (to_dict in field order)."""
+    desc = ac.alex_system()
+    r = desc.simulate([0.0, 0.1, 0.2], params=NO_AERO)
+    assert isinstance(r, ac.Trajectory)
+    assert r.q.shape == (3, desc.model.nq) and r.vdot.shape == (3, desc.model.nv)
+    assert r.constraint_forces.shape == (3, desc.system.n_constraint_rows) and r.sensitivities == []
+    assert list(r.stats.to_dict()) == ["steps", "residual_evals", "jacobian_evals", "error_test_fails",
+                                       "nonlinear_fails", "wall_s", "max_drift_m", "max_drift_rad"]
+    assert r.stats.to_dict()["steps"] == r.stats.steps > 0
+    with pytest.raises(AttributeError):
+        r.q = np.zeros_like(r.q)
+
+
 def test_free_fall_and_drift_over_120s():
     """All bodies fall together (internal forces cancel): the centre of mass
     follows g t^2 / 2 exactly; the loop closures hold below 1e-8 m."""
