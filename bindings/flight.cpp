@@ -3,7 +3,7 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
-#include "alexcore/flight_simulator.hpp"
+#include "alexcore/flight_output_simulator.hpp"
 #include "bindings.hpp"
 
 namespace nb = nanobind;

@@ -122,7 +122,7 @@ def test_process_and_measurement_split():
 
 
 def test_cpp_sensor_parameters_are_the_registrys_measurement_parameters():
-    """The fit's measurement-side parameters (C++ flight_simulator.cpp) are named by the registry."""
+    """The fit's measurement-side parameters (C++ flight_output_simulator.cpp) are named by the registry."""
     from alexcore import _core
     registry = [f"{name}.{k}" for name, spec in effect_library().items() if spec["side"] == "measurement"
                 for k in spec["params"]]

@@ -1,4 +1,4 @@
-#include "alexcore/flight_simulator.hpp"
+#include "alexcore/flight_output_simulator.hpp"
 
 #include "alexcore/algorithms.hpp"
 #include "alexcore/equilibrium.hpp"

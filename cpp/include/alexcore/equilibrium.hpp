@@ -36,7 +36,7 @@ SteadyState solve_steady_state(const System& sys, const VectorX& p, const InputT
 // The glide trim of a free-flying system (root joint free): the steady state
 // with the root's position and yaw held, its linear velocity, the rest of its
 // attitude and the internal geometry free, from the guess (q, v) at time t.
-// Flight.trim and the fit's re-trim (flight_simulator.cpp) both solve it here.
+// Flight.trim and the fit's re-trim (flight_output_simulator.cpp) both solve it here.
 SteadyState glide_trim(const System& sys, const VectorX& p, const InputTable& inputs, const VectorX& q,
                        const VectorX& v, double t, int max_iterations);
 
