@@ -31,8 +31,8 @@ def fit_errors(fit, truth: dict) -> tuple[np.ndarray, np.ndarray]:
 
 
 def main() -> int:
-    from alexcore.fitting import fit_records
-    from alexcore.flightsim import simulate_record
+    from alexcore.fitting.flight_fit import fit_records
+    from alexcore.records.synthetic import simulate_record
 
     shared = Path(os.environ.get("ALEXCORE_SHARED", Path(__file__).resolve().parents[2] / "shared"))
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])

@@ -23,7 +23,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import alexcore as ac  # noqa: E402
-from alexcore.mjcf import q_from_qpos, qpos_from_q, system_to_mjcf  # noqa: E402
+from alexcore.mechanics.mjcf import q_from_qpos, qpos_from_q, system_to_mjcf  # noqa: E402
 from test_dae import displaced, twist  # noqa: E402
 
 DURATION = 120.0

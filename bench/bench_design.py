@@ -15,8 +15,8 @@ import numpy as np
 
 
 def fly_and_fit(card, seeds, params):
-    from alexcore.fitting import fit_records
-    from alexcore.flightsim import simulate_record
+    from alexcore.fitting.flight_fit import fit_records
+    from alexcore.records.synthetic import simulate_record
     worst, z = [], []
     for seed in seeds:
         record, truth = simulate_record(card, seed=seed, progress=None)
@@ -28,7 +28,7 @@ def fly_and_fit(card, seeds, params):
 
 
 def main() -> int:
-    from alexcore.cards import load_card
+    from alexcore.records.cards import load_card
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("card", help="the designed card file")
     ap.add_argument("--reference", default="A", help="the card to compare with (default A)")

@@ -25,7 +25,7 @@ import numpy as np
 
 from alexcore.diagnosis.candidates import _fixed, effect_specs
 from alexcore.diagnosis.settings import CONFIG
-from alexcore.fitting import fit_records
+from alexcore.fitting.flight_fit import fit_records
 
 SHARED = Path(os.environ.get("ALEXCORE_SHARED", Path(__file__).resolve().parents[2] / "shared"))
 PAIRS = {name: [name] for name in CONFIG["candidates"] if name != "turbulence"}

@@ -36,8 +36,8 @@ from scipy.optimize import least_squares  # noqa: E402
 
 import alexcore as ac  # noqa: E402
 from alexcore.config import settings  # noqa: E402
-from alexcore.fitting import fit_records, record_simulator  # noqa: E402
-from alexcore.flight import Flight  # noqa: E402
+from alexcore.fitting.flight_fit import fit_records, record_simulator  # noqa: E402
+from alexcore.mechanics.flight import Flight  # noqa: E402
 
 CONFIG = settings("fitting")
 

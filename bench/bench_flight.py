@@ -12,10 +12,10 @@ import os
 import time
 
 import alexcore as ac
-from alexcore.flight import Flight
+from alexcore.mechanics.flight import Flight
 from alexcore.config import settings
-from alexcore.flightsim import _flight_plan
-from alexcore.sensors import record_meta_template
+from alexcore.records.synthetic import _flight_plan
+from alexcore.records.sensors import record_meta_template
 
 RUNS = 3
 

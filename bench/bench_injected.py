@@ -26,7 +26,7 @@ from pathlib import Path
 import alexcore as ac
 from alexcore.atomic import atomic_outputs
 from alexcore.diagnosis import ALL_EFFECTS, diagnose
-from alexcore.model import DATA_DIR
+from alexcore.mechanics.model import DATA_DIR
 
 CONFIG = tomllib.loads((Path(__file__).with_name("injected_effects.toml")).read_text())
 

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 import alexcore as ac
-from alexcore import reconstruction as rec
+from alexcore.reconstruction import flight_path as rec
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import reference_reconstruction as reference  # noqa: E402

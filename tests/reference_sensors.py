@@ -1,12 +1,12 @@
 """The sensor model in Python, for the tests and the benchmark: the same
 definitions as cpp/src/sensors.cpp (docs/sensors.md), written independently on
 alexcore's kinematics bindings, numpy and the OpenCV camera model of
-alexcore.camera (IPPE + Levenberg-Marquardt PnP, when the true camera is not
+alexcore.reconstruction.camera (IPPE + Levenberg-Marquardt PnP, when the true camera is not
 the calibrated one; else the true relative pose, as the definition says)."""
 import numpy as np
 
 import alexcore as ac
-from alexcore.camera import Camera
+from alexcore.reconstruction.camera import Camera
 
 
 def euler_321(R):

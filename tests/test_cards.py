@@ -5,8 +5,8 @@ import pandas as pd
 import pytest
 
 import re
-from alexcore.cards import CardError, LIMITS, card_from_dict, card_names, inputs_from_record, load_card
-from alexcore.records import Record, RecordError, read_record
+from alexcore.records.cards import CardError, LIMITS, card_from_dict, card_names, inputs_from_record, load_card
+from alexcore.records.record import Record, RecordError, read_record
 
 DEV = "flight-data/dev"
 # The dev records write strokes with ~1e-8 m rounding; a card that reproduces the truth simulator's
@@ -188,7 +188,7 @@ def test_inputs_from_record(shared, tmp_path):
 
 def test_slew_limiter_is_the_plain_recursion(rng):
     """The fast limiter (ramps stepped, tracking copied) against u_k = u_(k-1) + clip(target_k - u_(k-1))."""
-    from alexcore.cards import _slew_limited
+    from alexcore.records.cards import _slew_limited
     steps = rng.uniform(0, 0.3, 40).repeat(rng.integers(1, 400, 40))       # plateaus of random length
     smooth = 0.1 + 0.05 * np.sin(np.linspace(0, 30, steps.size))            # tracked where it moves slowly
     target = np.vstack([steps, np.where(np.arange(steps.size) % 900 < 450, smooth, steps[::-1])])

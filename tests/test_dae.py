@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import alexcore as ac
-from alexcore.modes import modes, suspended_equilibrium
+from alexcore.mechanics.modes import modes, suspended_equilibrium
 
 ZERO_DAMPING = dict(damp_harness=0.0, damp_riser=0.0, damp_lines=0.0, damp_canopy_hinge=0.0)
 # The mechanism alone: every aerodynamic contribution switched off.
@@ -95,7 +95,7 @@ def test_damping_dissipates():
 @pytest.fixture(scope="module")
 def mujoco_runs():
     mujoco = pytest.importorskip("mujoco", reason="mujoco is a test dependency (pip install .[test])")
-    from alexcore.mjcf import q_from_qpos, qpos_from_q, system_to_mjcf
+    from alexcore.mechanics.mjcf import q_from_qpos, qpos_from_q, system_to_mjcf
     desc = held_alex()
     q0 = displaced(desc)
     t = np.arange(0.0, 10.0 + 1e-9, 0.02)

@@ -4,10 +4,10 @@ file, and carries more information than the reference card cut to the same lengt
 import numpy as np
 import pytest
 
-from alexcore import design
-from alexcore.cards import LIMITS, load_card
-from alexcore.fitting import fit_records
-from alexcore.flightsim import simulate_record
+from alexcore.fitting import design
+from alexcore.records.cards import LIMITS, load_card
+from alexcore.fitting.flight_fit import fit_records
+from alexcore.records.synthetic import simulate_record
 
 
 def test_card_information_predicts_the_fits_cramer_rao_std():

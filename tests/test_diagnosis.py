@@ -17,7 +17,7 @@ import pytest
 from alexcore import _core
 from alexcore.diagnosis import diagnose
 from alexcore.diagnosis.channels import VIDEO_CHANNELS, ChannelWarning
-from alexcore.records import Record, RecordError, read_record, write_record
+from alexcore.records.record import Record, RecordError, read_record, write_record
 from conftest import SHARED
 
 DEV = SHARED / "flight-data/dev"

@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 from alexcore.diagnosis import statistics as st
-from alexcore.records import Record
+from alexcore.records.record import Record
 
 RATE = 50.0
 

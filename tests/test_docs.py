@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 import alexcore as ac
-from alexcore.model import DATA_DIR
+from alexcore.mechanics.model import DATA_DIR
 
 DOC = (Path(__file__).resolve().parents[1] / "docs" / "model-format.md").read_text()
 KEYS = tomllib.loads((DATA_DIR / "model_keys.toml").read_text())

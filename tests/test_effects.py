@@ -6,8 +6,8 @@ import warnings
 
 import pytest
 
-from alexcore.effects import (SIDES, Effect, EffectError, EffectRangeWarning, effect_library, measurement_effects,
-                              parse_effects, process_effects)
+from alexcore.mechanics.effects import (SIDES, Effect, EffectError, EffectRangeWarning, effect_library,
+                                        measurement_effects, parse_effects, process_effects)
 
 
 def _sheet_section5(shared):
@@ -132,9 +132,9 @@ def test_cpp_sensor_parameters_are_the_registrys_measurement_parameters():
 def test_each_process_patch_makes_a_model_that_loads_with_the_effects_values():
     import tomllib
 
-    from alexcore.flight import apply_process_effects
-    from alexcore.model import DATA_DIR
-    from alexcore.system import load_system
+    from alexcore.mechanics.flight import apply_process_effects
+    from alexcore.mechanics.model import DATA_DIR
+    from alexcore.mechanics.system import load_system
     nominal = tomllib.loads((DATA_DIR / "alex.toml").read_text())
     assert apply_process_effects(nominal, parse_effects(["imu_bias", "lens_distortion"])) == nominal
     for e in process_effects(list(effect_library())):
@@ -148,7 +148,7 @@ def test_each_process_patch_makes_a_model_that_loads_with_the_effects_values():
 
 
 def test_a_patch_path_the_model_file_lacks_is_named():
-    from alexcore.flight import apply_process_effects
+    from alexcore.mechanics.flight import apply_process_effects
     with pytest.raises(ValueError, match=r"effect 'actuator_lag': the model file has no 'actuator.enabled'"):
         apply_process_effects({"parameters": {"actuator_lag.tau_s": 0.3, "actuator_lag.delay_s": 0.1}},
                               ["actuator_lag"])

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import alexcore as ac
-from alexcore.fitting import fit_records
+from alexcore.fitting.flight_fit import fit_records
 
 
 @pytest.fixture(scope="module")
@@ -78,7 +78,7 @@ def test_fit_jacobian_from_idas_sensitivities_matches_differences(simulated, mon
     """The fit's Jacobian from IDAS sensitivities (system parameters, with
     the trim's dependence) and sensor-model differences (an IMU bias) against
     central differences of tightly integrated runs, noise-weighted."""
-    from alexcore import fitting
+    from alexcore.fitting import flight_fit as fitting
     from alexcore.config import settings
     stem, _ = simulated
     rec = ac.read_record(stem)
@@ -106,7 +106,7 @@ def test_fit_jacobian_from_idas_sensitivities_matches_differences(simulated, mon
 
 def test_fit_figure_labels_carry_each_channels_unit():
     """fit.png's panels: angles in deg, rates in deg/s, the rest in their SI unit (data/records.toml [display])."""
-    from alexcore.plots_fit import _display
+    from alexcore.reports.fit import _display
     deg = np.degrees(1.0)
     assert _display("phi") == ("phi [deg]", deg) and _display("psi_rel") == ("psi_rel [deg]", deg)
     assert _display("p") == ("p [deg/s]", deg) and _display("r") == ("r [deg/s]", deg)
@@ -120,10 +120,10 @@ def test_fitted_camera_angles_are_the_true_camera_also_at_zero():
     exactly zero and the calibrated camera just beside it, so a fit from zero saw a jump and
     could not move, and the diagnosis found a misalignment only when it equalled the default."""
     from conftest import SHARED
-    from alexcore.effects import Effect
-    from alexcore.fitting import record_simulator
-    from alexcore.flight import Flight
-    from alexcore.records import read_record
+    from alexcore.mechanics.effects import Effect
+    from alexcore.fitting.flight_fit import record_simulator
+    from alexcore.mechanics.flight import Flight
+    from alexcore.records.record import read_record
     rec = read_record(SHARED / "flight-data/dev/dev_camera_misalignment_train")
     angles = ["camera_misalignment.droll_deg", "camera_misalignment.dpitch_deg", "camera_misalignment.dyaw_deg"]
     sim = record_simulator(Flight.build(), rec, angles, ["u1", "v1", "u2", "v2"], [Effect("camera_misalignment")])

@@ -4,8 +4,8 @@ import pandas as pd
 import pytest
 
 import alexcore as ac
-from alexcore.flight import Flight
-from alexcore.modes import relative_motion_measures, trim_modes
+from alexcore.mechanics.flight import Flight
+from alexcore.mechanics.modes import relative_motion_measures, trim_modes
 
 
 @pytest.fixture(scope="module")
@@ -121,7 +121,7 @@ def test_simulation_follows_the_independent_truth_simulator(nominal, card_a):
     assert nrms_psi < 0.15 and nrms_r < 0.1   # measured 0.08 and 0.04 (sensor noise alone: ~0.07, 0.04)
 
 
-@pytest.mark.filterwarnings("ignore::alexcore.effects.EffectRangeWarning")   # zero: outside on purpose
+@pytest.mark.filterwarnings("ignore::alexcore.mechanics.effects.EffectRangeWarning")   # zero: outside on purpose
 @pytest.mark.parametrize("effect", [
     {"name": "steady_wind", "params": {"speed_ms": 0.0}},
     {"name": "relative_motion_drag", "params": {"cd_psi2": 0.0}},

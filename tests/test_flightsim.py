@@ -1,5 +1,5 @@
 """End to end: `alexcore simulate` (card and --inputs) and `alexcore study` with the flying ALEX
-(alexcore.flight) and the sensor model (alexcore.sensors). Flights are kept short."""
+(alexcore.mechanics.flight) and the sensor model (alexcore.records.sensors). Flights are kept short."""
 import json
 import math
 
@@ -7,12 +7,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from alexcore import studies
-from alexcore.cards import load_card
+from alexcore.mechanics import studies
+from alexcore.records.cards import load_card
 from alexcore.cli import main
 from alexcore.config import settings
-from alexcore.flightsim import initial_heading, simulate_record
-from alexcore.records import Record, read_record, write_record
+from alexcore.records.synthetic import initial_heading, simulate_record
+from alexcore.records.record import Record, read_record, write_record
 
 SENSOR_CHANNELS = ["p", "q", "r", "ax", "ay", "az", "phi", "theta", "psi", "x_n", "y_e", "z_d", "vn", "ve", "vd",
                    "xm", "ym", "psi_rel"] + [f"{a}{k}" for k in range(1, 5) for a in "uv"]

@@ -28,9 +28,9 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import alexcore as ac
-from alexcore.effects import LIBRARY, EffectError, parse_effects
-from alexcore.model import DATA_DIR, ModelFileError
-from alexcore.records import CHANNELS, UNITS, RecordError, load_mapping, read_csv_mapped
+from alexcore.mechanics.effects import LIBRARY, EffectError, parse_effects
+from alexcore.mechanics.model import DATA_DIR, ModelFileError
+from alexcore.records.record import CHANNELS, UNITS, RecordError, load_mapping, read_csv_mapped
 
 from conftest import SHARED
 
@@ -384,9 +384,10 @@ def _stop(*args, **kwargs):
     raise WorkStarted
 
 
-WORK_ENTRY_POINTS = ["alexcore.flight.Flight.build", "alexcore.reconstruction.reconstruct", "alexcore.video.track",
-                     "alexcore.diagnosis.diagnose", "alexcore.plots.plot_record_figure", "alexcore.rnea",
-                     "alexcore.modes.suspended_equilibrium"]
+WORK_ENTRY_POINTS = ["alexcore.mechanics.flight.Flight.build", "alexcore.reconstruction.flight_path.reconstruct",
+                     "alexcore.reconstruction.video.track", "alexcore.diagnosis.diagnose",
+                     "alexcore.reports.records.plot_record_figure", "alexcore.rnea",
+                     "alexcore.mechanics.modes.suspended_equilibrium"]
 
 
 def commands():
@@ -433,9 +434,9 @@ def argv(draw):
 def cli_sandbox():
     """The work entry points stopped, and a scratch directory as the working directory."""
     import alexcore.diagnosis  # noqa: F401 (so that its attribute can be replaced)
-    import alexcore.modes  # noqa: F401
-    import alexcore.reconstruction  # noqa: F401
-    import alexcore.video  # noqa: F401
+    import alexcore.mechanics.modes  # noqa: F401
+    import alexcore.reconstruction.flight_path  # noqa: F401
+    import alexcore.reconstruction.video  # noqa: F401
     with pytest.MonkeyPatch.context() as mp:
         for target in WORK_ENTRY_POINTS:
             mp.setattr(target, _stop)

@@ -42,7 +42,7 @@ def test_lazy_names_load_on_first_use():
     loaded = json.loads(_fresh("import sys, json, alexcore as ac; ac.read_record; "
                                "print(json.dumps(sorted(m for m in ('pandas', 'cv2', 'matplotlib') if m in sys.modules)))"))
     assert loaded == ["pandas"]
-    assert ac.read_record is ac.records.read_record and ac.track is ac.video.track
+    assert ac.read_record is ac.records.record.read_record and ac.track is ac.reconstruction.video.track
     assert set(ac.__all__) <= set(dir(ac))
     with pytest.raises(AttributeError, match="no attribute 'no_such_name'"):
         ac.no_such_name
@@ -103,7 +103,7 @@ def test_missing_dask_is_one_clear_line():
 
 
 def test_reconstruction_looks_for_records_only_where_told(tmp_path, shared, monkeypatch):
-    from alexcore.reconstruction import resolve_record
+    from alexcore.reconstruction.flight_path import resolve_record
     monkeypatch.chdir(tmp_path)
     monkeypatch.delenv("ALEXCORE_SHARED", raising=False)
     with pytest.raises(ac.ModelError, match="set ALEXCORE_SHARED"):

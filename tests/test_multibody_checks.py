@@ -10,7 +10,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import alexcore as ac
-from alexcore.model import DATA_DIR, load_model
+from alexcore.mechanics.model import DATA_DIR, load_model
 from trees import random_state, random_tree
 
 import tomllib

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import alexcore as ac
-from alexcore.fitting import fit_records
-from alexcore.flight import Flight
-from alexcore.flightsim import simulate_record
-from alexcore.records import Record
+from alexcore.fitting.flight_fit import fit_records
+from alexcore.mechanics.flight import Flight
+from alexcore.records.synthetic import simulate_record
+from alexcore.records.record import Record
 
 
 @pytest.fixture(scope="module")

@@ -13,10 +13,10 @@ import pytest
 
 import alexcore as ac
 from alexcore.atomic import OutputError, prepare_output
-from alexcore.cards import CardError, load_card
+from alexcore.records.cards import CardError, load_card
 from alexcore.cli import main
-from alexcore.model import DATA_DIR, ModelFileError
-from alexcore.records import RecordWarning, check_distinct
+from alexcore.mechanics.model import DATA_DIR, ModelFileError
+from alexcore.records.record import RecordWarning, check_distinct
 
 ALEX = (DATA_DIR / "alex.toml").read_text()
 
@@ -259,7 +259,7 @@ def test_cpp_text_formats_refuse_unknown_keys():
 
 
 def test_fit_refuses_a_record_given_twice_before_any_work(small, monkeypatch):
-    from alexcore import fitting
+    from alexcore.fitting import flight_fit as fitting
     monkeypatch.setattr(fitting.Flight, "build", lambda *a, **k: pytest.fail("built the model"))
     with pytest.raises(ac.RecordError, match="same file"):
         fitting.fit_records([small], params=["Cnda"], holdout=[small], progress=False)
@@ -308,8 +308,8 @@ def test_prepare_output(tmp_path, monkeypatch):
 ])
 def test_commands_check_outputs_before_the_work(small, tmp_path, capsys, monkeypatch, argv):
     """A bad --out fails at once with a message naming it (not a temporary file), before any work."""
-    import alexcore.flight
-    monkeypatch.setattr(alexcore.flight.Flight, "build", lambda *a, **k: pytest.fail("started the work"))
+    import alexcore.mechanics.flight
+    monkeypatch.setattr(alexcore.mechanics.flight.Flight, "build", lambda *a, **k: pytest.fail("started the work"))
     monkeypatch.chdir(tmp_path)
     (tmp_path / "file").write_text("x")
     (tmp_path / "dir").mkdir()
@@ -354,8 +354,8 @@ def fake_track(video, meta, progress=None):
 
 def test_track_outputs_all_or_nothing_with_ordinary_mode(small, tmp_path, monkeypatch):
     import alexcore.commands.track as track_command
-    import alexcore.video
-    monkeypatch.setattr(alexcore.video, "track", fake_track)
+    import alexcore.reconstruction.video
+    monkeypatch.setattr(alexcore.reconstruction.video, "track", fake_track)
     argv = ["track", "v.mp4", "--record", str(small.with_suffix(".json")), "--out", str(tmp_path / "t.csv"),
             "--plot", str(tmp_path / "t.png")]
 
@@ -365,7 +365,7 @@ def test_track_outputs_all_or_nothing_with_ordinary_mode(small, tmp_path, monkey
     assert main(argv) == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.csv", "s.json"]   # no t.csv, no temporaries
     monkeypatch.undo()
-    monkeypatch.setattr(alexcore.video, "track", fake_track)
+    monkeypatch.setattr(alexcore.reconstruction.video, "track", fake_track)
     old = os.umask(0o022)
     try:
         assert main(argv) == 0

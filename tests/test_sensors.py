@@ -9,7 +9,7 @@ from scipy.spatial.transform import Rotation
 
 import alexcore as ac
 import reference_sensors as reference
-from alexcore.effects import Effect
+from alexcore.mechanics.effects import Effect
 
 G = 9.81
 
@@ -155,7 +155,7 @@ def test_design_pixels_near_the_trim_pixels_of_the_sheet(desc, meta):
 
 
 def test_cpp_camera_and_pose_agree_with_the_opencv_camera_model(desc, meta, rng):
-    """Pixels (1e-9 px) and the derived pose (1e-9) against alexcore.camera (OpenCV PnP)."""
+    """Pixels (1e-9 px) and the derived pose (1e-9) against alexcore.reconstruction.camera (OpenCV PnP)."""
     Q, V, A = random_states(desc.model, rng, 40, spread=0.08)
     for effects in ([], ["camera_misalignment"], ["lens_distortion"], ["imu_bias", "camera_misalignment"]):
         cfg = ac.sensor_config(desc, meta, effects, gps_origin=(1.0, 2.0, 3.0))

@@ -4,8 +4,8 @@ estimates back; a parameter that carries no misfit is not significant, alone or 
 has joined the fit (stepwise)."""
 import json
 
-from alexcore.flightsim import simulate_record
-from alexcore.structure_check import SETTINGS, check_structure
+from alexcore.records.synthetic import simulate_record
+from alexcore.fitting.structure_check import SETTINGS, check_structure
 
 
 def test_the_parameter_that_differs_absorbs_the_misfit(tmp_path):
@@ -33,7 +33,7 @@ def test_the_parameter_that_differs_absorbs_the_misfit(tmp_path):
 
 
 def test_settings_name_known_parameters():
-    from alexcore.flight import Flight
+    from alexcore.mechanics.flight import Flight
     known = set(Flight.build().parameters)
     assert set(SETTINGS["candidates"]) <= known
     assert set(SETTINGS["nonnegative"]) <= set(SETTINGS["candidates"])
@@ -45,7 +45,7 @@ def test_independent_nominal_record_is_recovered_once_the_structure_parameters_a
     estimates lie 3-17 std from its truth when fitted alone; with the three parameters that the
     structure check selects there (F0_ctrl, stiff_riser_x, CdS_load) freed beside them, every one
     lies within 3 std."""
-    from alexcore.fitting import fit_records
+    from alexcore.fitting.flight_fit import fit_records
     base = shared / "flight-data" / "dev" / "dev_nominal_train"
     truth = json.loads(base.with_suffix(".truth.json").read_text())
     lateral = truth["derived"]["lateral_parameters"]

@@ -6,9 +6,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from alexcore import studies
-from alexcore.cards import load_card
-from alexcore.studies import NOMINAL, RIGID, Run
+from alexcore.mechanics import studies
+from alexcore.records.cards import load_card
+from alexcore.mechanics.studies import NOMINAL, RIGID, Run
 
 T = np.arange(0, 25.0 + 1e-9, 0.02)
 

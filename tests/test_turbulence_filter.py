@@ -8,8 +8,8 @@ import scipy.linalg
 
 from alexcore import _core
 from alexcore.diagnosis import CONFIG
-from alexcore.flight import Flight
-from alexcore.sensors import dryden_psd, record_meta_template
+from alexcore.mechanics.flight import Flight
+from alexcore.records.sensors import dryden_psd, record_meta_template
 from alexcore.diagnosis.turbulence import dryden_filters, flight_linearisation, seen_part
 
 

@@ -9,9 +9,9 @@ import pandas as pd
 import pytest
 
 import alexcore as ac
-from alexcore.camera import TRIM_X_M
+from alexcore.reconstruction.camera import TRIM_X_M
 from alexcore.cli import main as cli_main
-from alexcore.video import UV_COLUMNS
+from alexcore.reconstruction.video import UV_COLUMNS
 from conftest import SHARED
 
 STEM = "flight-data/dev/dev_nominal_holdout"

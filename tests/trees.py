@@ -2,7 +2,7 @@
 import numpy as np
 
 import alexcore as ac
-from alexcore.model import rpy_matrix
+from alexcore.mechanics.model import rpy_matrix
 
 JOINTS = ["revolute", "prismatic", "universal", "spherical", "fixed"]
 

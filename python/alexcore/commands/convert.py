@@ -25,7 +25,7 @@ def _column_arg(text):
     """CHANNEL=COLUMN[:UNIT]: a ':' always starts the unit (a column whose name holds ':' is mapped
     in a --mapping file)."""
     from ..keys import closest
-    from ..records import UNITS, RecordError
+    from ..records.record import UNITS, RecordError
     name, eq, column = text.partition("=")
     if not eq or not name or not column:
         raise RecordError(f"--column {text!r}: expected CHANNEL=COLUMN[:UNIT]")
@@ -40,7 +40,7 @@ def _column_arg(text):
 
 
 def _meta_arg(path):
-    from ..records import RecordError, read_json
+    from ..records.record import RecordError, read_json
     if path is None:
         return {}
     meta = read_json(path)
@@ -50,7 +50,7 @@ def _meta_arg(path):
 
 
 def _mapped(args):
-    from ..records import RecordError, load_mapping, read_csv_mapped
+    from ..records.record import RecordError, load_mapping, read_csv_mapped
     spec = load_mapping(args.mapping) if args.mapping is not None else {"columns": {}}
     columns = dict(spec["columns"])
     columns.update(_column_arg(c) for c in args.column)
@@ -64,7 +64,7 @@ def _mapped(args):
 
 def run(args):
     from ..atomic import prepare_output
-    from ..records import Record, RecordError, read_record, record_files, write_record
+    from ..records.record import Record, RecordError, read_record, record_files, write_record
     for path in record_files(args.out):
         prepare_output(path)
     if args.mapping is not None or args.column:

@@ -20,10 +20,10 @@ def add_parser(sub):
 def run(args):
     import alexcore as ac
     from ..atomic import atomic_outputs, prepare_output
-    from ..fitting import fit_records
-    from ..flight import Flight
-    from ..modes import trim_modes
-    from ..plots_fit import plot_fit
+    from ..fitting.flight_fit import fit_records
+    from ..mechanics.flight import Flight
+    from ..mechanics.modes import trim_modes
+    from ..reports.fit import plot_fit
     out = prepare_output(args.out, directory=True)
     say = lambda m: print(f"[demo] {m}", file=sys.stderr, flush=True)
     t0 = time.perf_counter()

@@ -18,8 +18,8 @@ def add_parser(sub):
 
 def run(args):
     from ..atomic import atomic_outputs, prepare_output
-    from ..design import SETTINGS, card_toml, design_card, reference_information
-    from ..plots_fit import plot_design
+    from ..fitting.design import SETTINGS, card_toml, design_card, reference_information
+    from ..reports.fit import plot_design
     out = prepare_output(args.out)
     png = prepare_output(out.with_suffix(".png"))
     params = [s for s in args.params.split(",") if s]

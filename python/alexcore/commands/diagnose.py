@@ -26,7 +26,7 @@ def _names(text):
 def run(args):
     from ..atomic import atomic_outputs, prepare_output
     from ..diagnosis import diagnose
-    from ..diagnosis.report import write_html
+    from ..reports.diagnosis import write_html
     out = prepare_output(args.out, directory=True)
     result = diagnose(args.train, args.holdout, effects=_names(args.effects), channels=_names(args.channels),
                       scheduler=args.scheduler, max_workers=args.workers, max_steps=args.max_steps)

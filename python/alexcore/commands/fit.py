@@ -28,8 +28,8 @@ def add_parser(sub):
 
 def run(args):
     from ..atomic import atomic_outputs, prepare_output
-    from ..fitting import fit_records
-    from ..plots_fit import plot_fit
+    from ..fitting.flight_fit import fit_records
+    from ..reports.fit import plot_fit
     out = prepare_output(args.out, directory=True)
     params = [s for s in args.params.split(",") if s]
     channels = args.channels.split(",") if args.channels is not None else None
@@ -54,8 +54,8 @@ def run(args):
 
 def _structure(args, out, params, channels):
     from ..atomic import atomic_outputs
-    from ..plots_fit import plot_fit, plot_structure_check
-    from ..structure_check import SETTINGS, check_structure
+    from ..reports.fit import plot_fit, plot_structure_check
+    from ..fitting.structure_check import SETTINGS, check_structure
     candidates = [c for c in args.candidates.split(",") if c] if args.candidates else None
     check = check_structure(args.records, params=params, channels=channels, effects=args.effects,
                             candidates=candidates, n_threads=args.workers)

@@ -14,9 +14,9 @@ def add_parser(sub):
 
 def run(args):
     from ..atomic import atomic_outputs, prepare_output
-    from ..flight import Flight
-    from ..modes import modes, suspended_equilibrium, trim_modes
-    from ..system import load_system
+    from ..mechanics.flight import Flight
+    from ..mechanics.modes import modes, suspended_equilibrium, trim_modes
+    from ..mechanics.system import load_system
     if args.json is not None:
         prepare_output(args.json)
     if args.condition == "trim":

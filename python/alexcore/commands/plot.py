@@ -2,7 +2,7 @@
 
 
 def add_parser(sub):
-    from ..plots import FIGURES
+    from ..reports.records import FIGURES
     p = sub.add_parser("plot", help="plot flight records (several overlay, e.g. measured and simulated)")
     p.add_argument("records", nargs="+", metavar="NAME",
                    help="record: stem dir/NAME, NAME.csv, NAME.json or NAME.parquet")
@@ -14,8 +14,8 @@ def add_parser(sub):
 
 def run(args):
     from ..atomic import prepare_output
-    from ..plots import plot_record_figure
-    from ..records import read_record
+    from ..reports.records import plot_record_figure
+    from ..records.record import read_record
     records = [read_record(r) for r in args.records]
     out = prepare_output(args.out if args.out is not None else f"{records[0].name}_{args.fig}.png")
     print(plot_record_figure(records, args.fig, out))

@@ -15,8 +15,8 @@ def run(args):
 
     from alexcore.atomic import prepare_output
     from alexcore.keys import check_name
-    from alexcore.reconstruction import reconstruct, write_reconstruction
-    from alexcore.records import RecordError
+    from alexcore.reconstruction.flight_path import reconstruct, write_reconstruction
+    from alexcore.records.record import RecordError
     check_name(args.name, "record", RecordError)
     if args.data is not None:
         check_name(args.data, "--data", RecordError)

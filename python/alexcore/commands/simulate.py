@@ -7,13 +7,13 @@ from . import number
 
 
 def _checked(check, convert):
-    """An argparse type: convert the text, then the library's check (flightsim), so that a bad
+    """An argparse type: convert the text, then the library's check (records.synthetic), so that a bad
     value is refused before any work, by argparse naming the option."""
     def parse(text):
-        from .. import flightsim
+        from ..records import synthetic
         value = convert(text)   # a ValueError here: argparse says "invalid <type> value"
         try:
-            return getattr(flightsim, check)(value)
+            return getattr(synthetic, check)(value)
         except ValueError as e:
             raise argparse.ArgumentTypeError(str(e)) from None
     parse.__name__ = convert.__name__   # argparse names the type in "invalid <name> value"
@@ -43,8 +43,8 @@ def run(args):
     from pathlib import Path
 
     from ..atomic import prepare_output
-    from ..flightsim import simulate_record, simulation_files, write_simulation
-    from ..records import read_record
+    from ..records.synthetic import simulate_record, simulation_files, write_simulation
+    from ..records.record import read_record
     for path in simulation_files(args.out):
         prepare_output(path)
     source = read_record(args.inputs) if args.inputs is not None else args.card

@@ -14,9 +14,9 @@ def add_parser(sub):
 
 def run(args):
     from ..atomic import prepare_output
-    from ..flightsim import stderr_progress
+    from ..records.synthetic import stderr_progress
     prepare_output(args.out, directory=True)
-    from ..studies import markdown, run_study
+    from ..mechanics.studies import markdown, run_study
     tables = run_study(args.which, args.out, workers=args.workers, progress=stderr_progress)
     for name, table in tables.items():
         print(f"## {name}\n")

@@ -13,8 +13,8 @@ def add_parser(sub):
 
 def run(args):
     from alexcore.atomic import atomic_outputs, prepare_output
-    from alexcore.records import read_json
-    from alexcore.video import COASTED, LOST, TRACKED, track
+    from alexcore.records.record import read_json
+    from alexcore.reconstruction.video import COASTED, LOST, TRACKED, track
     outputs = [prepare_output(args.out)] + ([prepare_output(args.plot)] if args.plot is not None else [])
     if len({p.resolve() for p in outputs}) < len(outputs):
         raise ValueError(f"track: --out and --plot name the same file {args.out}")

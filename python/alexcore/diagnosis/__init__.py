@@ -5,7 +5,7 @@ gap remains that none of them explains, and how far it shrinks. Never reads .tru
 
 Stages, one module each: channels (what is judged), statistics (cost, blocks, bootstrap, noise
 floor, where), candidates (one refit and its judgement; turbulence by the filter-error method of
-turbulence.py), stepwise (the selection and the verdict), report (the HTML page).
+turbulence.py), stepwise (the selection and the verdict). The HTML page is alexcore.reports.diagnosis.
 """
 from .settings import ALL_EFFECTS, CONFIG
 from .stepwise import Diagnosis, diagnose

@@ -9,9 +9,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..effects import LIBRARY, Effect
-from ..fitting import SENSOR_PARAMETERS, fit_records, simulate_records
-from ..flight import Flight
+from ..mechanics.effects import LIBRARY, Effect
+from ..fitting.flight_fit import SENSOR_PARAMETERS, fit_records, simulate_records
+from ..mechanics.flight import Flight
 from . import statistics as st
 from .settings import ALL_EFFECTS, CONFIG
 from .turbulence import judge_turbulence

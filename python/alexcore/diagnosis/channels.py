@@ -9,8 +9,8 @@ import warnings
 import numpy as np
 
 from ..config import settings
-from ..records import RecordError
-from ..sensors import SENSOR_CHANNELS
+from ..records.record import RecordError
+from ..records.sensors import SENSOR_CHANNELS
 from .settings import ALL_EFFECTS, CONFIG
 
 VIDEO_CHANNELS = tuple(settings("sensors")["dropouts"]["channels"])

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from ..config import settings
-from ..effects import LIBRARY
+from ..mechanics.effects import LIBRARY
 
 CONFIG = settings("diagnosis")
 # The candidates are effects of the registry (data/effects.toml), in the order their bootstrap

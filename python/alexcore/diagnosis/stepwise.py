@@ -18,12 +18,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..effects import side_of
-from ..fitting import _records, fit_records, simulate_records
-from ..flight import Flight
+from ..mechanics.effects import side_of
+from ..fitting.flight_fit import _records, fit_records, simulate_records
+from ..mechanics.flight import Flight
 from ..interrupts import ignore_sigint
 from ..parallel import require_dask, worker_processes
-from ..records import check_distinct
+from ..records.record import check_distinct
 from . import candidates as cd
 from . import statistics as st
 from .channels import applicable, judged_channels

@@ -25,8 +25,8 @@ import scipy.linalg
 from scipy.optimize import minimize
 
 from .. import _core
-from ..flight import GUSTS, Flight
-from ..sensors import SENSOR_CHANNELS, meta_for_channels, sensor_config
+from ..mechanics.flight import GUSTS, Flight
+from ..records.sensors import SENSOR_CHANNELS, meta_for_channels, sensor_config
 
 GUST_NAMES = ("u", "v", "w")
 
@@ -65,7 +65,7 @@ def dryden_filters(T) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def flight_linearisation(flight: Flight, trim, record_meta: dict, channels, step: float, sensor_effects=()):
-    """A, B (state x = [y; y'] of alexcore.modes / equilibrium.hpp; the gust inputs) and C, D (the
+    """A, B (state x = [y; y'] of alexcore.mechanics.modes / equilibrium.hpp; the gust inputs) and C, D (the
     channels from x and from the gusts) about a trim. The specific forces see the gusts directly (D)."""
     system, model = flight.system, flight.system.model
     p = flight.parameter_vector()

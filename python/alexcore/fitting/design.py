@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cards import Card, card_from_dict, load_card
-from .config import settings
+from ..records.cards import Card, card_from_dict, load_card
+from ..config import settings
 
 SETTINGS = settings("design")["design"]
 
@@ -52,10 +52,10 @@ class Information:
 
 def card_information(card: Card, params="lateral", channels=None) -> Information:
     """The information of the record that flying `card` gives (nominal model, the records' noise)."""
-    from .fitting import _parameter_names, record_simulator
+    from .flight_fit import _parameter_names, record_simulator
     FIT = settings("fitting")
-    from .flight import Flight
-    from .flightsim import simulate_record
+    from ..mechanics.flight import Flight
+    from ..records.synthetic import simulate_record
     flight = Flight.build()
     names = _parameter_names(flight, params)
     channels = list(channels or FIT["channels"])

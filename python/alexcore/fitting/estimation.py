@@ -24,9 +24,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _core
-from ._core import ModelError
-from .parallel import available_cores
+from .. import _core
+from .._core import ModelError
+from ..parallel import available_cores
 
 METHODS = ("output-error", "filter-error")
 

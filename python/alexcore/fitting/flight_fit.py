@@ -11,15 +11,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _core
-from .config import settings
-from .effects import parse_effects
+from .. import _core
+from ..config import settings
+from ..mechanics.effects import parse_effects
 from .estimation import FitResult, _result, set_record_layout
-from .flight import Flight
-from .flightsim import initial_heading
-from .parallel import available_cores
-from .records import Record, RecordError, check_distinct, read_record, require_channels
-from .sensors import SENSOR_CHANNELS, meta_for_channels, sensor_config
+from ..mechanics.flight import Flight
+from ..records.synthetic import initial_heading
+from ..parallel import available_cores
+from ..records.record import Record, RecordError, check_distinct, read_record, require_channels
+from ..records.sensors import SENSOR_CHANNELS, meta_for_channels, sensor_config
 
 
 

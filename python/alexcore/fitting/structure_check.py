@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .config import settings
-from .fitting import FlightFit, _records, fit_records
+from ..config import settings
+from .flight_fit import FlightFit, _records, fit_records
 
 SETTINGS = settings("fitting")["structure_check"]
 
@@ -83,7 +83,7 @@ def check_structure(records, params="lateral", candidates=None, channels=None, e
     list, less the fitted ones) beside them, from the fit's values, and rank the candidates by
     the likelihood ratio 2 (L_without - L_with). Stepwise: the most significant candidate joins
     the fitted set and the others are freed again, until none is significant or max_steps."""
-    from .flight import Flight
+    from ..mechanics.flight import Flight
     say = (lambda m: print(m, file=sys.stderr, flush=True)) if progress else (lambda m: None)
     nominal = dict(Flight.build(effects=[]).parameters)
     unknown = [c for c in (candidates or []) if c not in nominal]

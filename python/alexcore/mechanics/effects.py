@@ -4,8 +4,8 @@ data/effects.toml is the one registry: each effect's side (process: acts inside 
 dynamics; measurement: acts on the sensors), its parameters with defaults, units, plausible ranges
 and hard bounds, a one-line model and, for a process effect, its patch of the model file.
 :func:`parse_effects` reads the command-line form ``ID:param=value,param=value``; the
-:class:`Effect` objects it makes travel unchanged to the flight model (alexcore.flight, which
-applies the patches) and the sensor model (alexcore.sensors). See docs/effects.md.
+:class:`Effect` objects it makes travel unchanged to the flight model (alexcore.mechanics.flight, which
+applies the patches) and the sensor model (alexcore.records.sensors). See docs/effects.md.
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import math
 import warnings
 from dataclasses import dataclass, field
 
-from .config import settings
+from ..config import settings
 
 SIDES = ("process", "measurement")
 

@@ -17,10 +17,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _core
-from .config import DATA_DIR
+from .. import _core
+from ..config import DATA_DIR
 from .effects import Effect, process_effects
-from .keys import read_toml
+from ..keys import read_toml
 from .model import ModelFileError
 from .system import SystemDescription, load_system
 

@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _core
-from .config import DATA_DIR, settings
-from .keys import check_keys, check_table, read_toml
+from .. import _core
+from ..config import DATA_DIR, settings
+from ..keys import check_keys, check_table, read_toml
 
 
 
@@ -277,7 +277,7 @@ def to_mjcf(model: _core.Model, path=None, name: str = "alexcore", extra: str = 
     Joints are written in alexcore's q/v order (a universal joint as two
     hinges in one body), so q and v pass between the libraries unchanged but
     for quaternion order (MuJoCo: w first). The constrained export
-    (alexcore.mjcf) adds ``extra`` MJCF sections (tendons, equalities,
+    (alexcore.mechanics.mjcf) adds ``extra`` MJCF sections (tendons, equalities,
     actuators), per-joint attributes ``joint_attrs[(body, dof)]`` (e.g.
     damping) and ``sites[body] = [(name, point), ...]``.
     """

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _core
+from .. import _core
 from .system import SystemDescription, load_system
 
 # Below this |eigenvalue| [rad/s] a mode is rigid-body motion or an ignorable coordinate.

@@ -12,7 +12,7 @@ import numbers
 
 import numpy as np
 
-from . import _core
+from .. import _core
 
 # Each function's arguments in order (bindings/multibody.cpp).
 SIGNATURES = {

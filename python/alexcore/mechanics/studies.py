@@ -7,7 +7,7 @@
 * rigid: the rigid system against the flexible one, capsule heading-rate overshoot and settling.
 
 Every study flies the card of data/studies.toml (default: the idealised standard input) with
-alexcore.flight.Flight, in parallel worker processes (each builds its own Flight: the C++ system
+alexcore.mechanics.flight.Flight, in parallel worker processes (each builds its own Flight: the C++ system
 stays in its process). The definitions of the measures are in docs/studies.md.
 """
 from __future__ import annotations
@@ -23,11 +23,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .atomic import atomic_outputs
-from .cards import load_card
-from .config import settings
-from .interrupts import ignore_sigint
-from .parallel import worker_processes
+from ..atomic import atomic_outputs
+from ..records.cards import load_card
+from ..config import settings
+from ..interrupts import ignore_sigint
+from ..parallel import worker_processes
 
 STUDIES = ("switches", "doubling", "rigid")
 NOMINAL = "nominal"
@@ -56,7 +56,7 @@ def relative_motion_of(description, q: np.ndarray) -> dict:
     """xm, ym, psi_rel as p_rel = R_cap^T (p_canopy_cg - p_capsule), R_rel = R_cap^T R_canopy (the sheet's
     section 4, without the trim offset), for each row of q. Coordinates of the rigid (locked) system,
     which has no relative motion, give zeros."""
-    from . import _core
+    from .. import _core
     model = description.model
     q = np.asarray(q, float)
     out = {name: np.zeros(len(q)) for name in ("xm", "ym", "psi_rel")}

@@ -7,9 +7,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _core
-from .keys import check_table
-from .config import DATA_DIR, settings
+from .. import _core
+from ..keys import check_table
+from ..config import DATA_DIR, settings
 from .model import ModelDescription, ModelFileError, _Resolver, keys, load_model, number, tables, text
 
 

@@ -19,8 +19,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._core import ModelError
-from .config import settings
+from .._core import ModelError
+from ..config import settings
 
 VIDEO_CONFIG = settings("video")
 TRIM_X_M = VIDEO_CONFIG["relative_motion"]["trim_x_m"]

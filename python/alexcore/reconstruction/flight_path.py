@@ -19,11 +19,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import _core
-from .config import settings
-from ._core import ModelError
-from .atomic import atomic_outputs
-from .records import RecordError, read_record
+from .. import _core
+from ..config import settings
+from .._core import ModelError
+from ..atomic import atomic_outputs
+from ..records.record import RecordError, read_record
 
 
 # Core input name -> the record's columns, in the core's order.

@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 import pandas as pd
 
-from ._core import ModelError
+from .._core import ModelError
 from .camera import VIDEO_CONFIG, Camera, markers_from_record_meta, relative_motion
 
 # Per-frame quality flags.

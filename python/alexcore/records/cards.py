@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import DATA_DIR, settings
-from .keys import check_keys, check_table, read_toml
-from .records import Record, RecordError
+from ..config import DATA_DIR, settings
+from ..keys import check_keys, check_table, read_toml
+from .record import Record, RecordError
 
 CARD_DIR = DATA_DIR / "cards"
 KINDS: dict[str, dict] = settings("card_kinds")["kind"]

@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .atomic import atomic_outputs
-from .config import settings
-from .keys import check_keys, check_name, closest, read_toml
+from ..atomic import atomic_outputs
+from ..config import settings
+from ..keys import check_keys, check_name, closest, read_toml
 
 CONFIG = settings("records")
 FORMAT = CONFIG["format"]

@@ -16,12 +16,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import _core
-from ._core import ModelError
-from .config import settings
-from .camera import TRIM_X_M, TRIM_Y_M, Camera, markers_from_record_meta, rotation_rpy
-from .effects import EffectError, measurement_effects
-from .model import ModelDescription, _Resolver
+from .. import _core
+from .._core import ModelError
+from ..config import settings
+from ..reconstruction.camera import TRIM_X_M, TRIM_Y_M, Camera, markers_from_record_meta, rotation_rpy
+from ..mechanics.effects import EffectError, measurement_effects
+from ..mechanics.model import ModelDescription, _Resolver
 
 SENSOR_CHANNELS: tuple[str, ...] = tuple(_core.sensor_channel_names())
 _WRAPPED = ("phi", "psi", "psi_rel")   # angles in (-pi, pi]
@@ -179,7 +179,7 @@ def plot_turbulence_spectra(path, w20_ms: float = 7.7, altitude_m: float = 900.0
     from matplotlib.figure import Figure
     from scipy import signal
 
-    from .atomic import atomic_outputs
+    from ..atomic import atomic_outputs
     g = _core.turbulence_series(w20_ms, altitude_m, airspeed_ms, dt, duration, int(seed))
     s = _core.dryden_scales(w20_ms, altitude_m)
     fig = Figure(figsize=(10, 3.6), layout="constrained")

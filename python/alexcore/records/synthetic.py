@@ -1,7 +1,7 @@
 """Synthetic flight records: fly a maneuver card, or the strokes of an existing record, with the
 effect library switched on, and measure the flight with the sensor model (``alexcore simulate``).
 
-The flight starts at trim (alexcore.flight.Flight.trim) at the record's start position and the
+The flight starts at trim (alexcore.mechanics.flight.Flight.trim) at the record's start position and the
 initial heading; process-side effects act in the flight, measurement-side ones in the sensors.
 Defaults are in data/flightsim.toml; see docs/cards.md and docs/effects.md.
 """
@@ -13,10 +13,10 @@ import time
 
 import numpy as np
 
-from .config import settings
+from ..config import settings
 from .cards import Card, inputs_from_record, load_card
-from .effects import Effect, parse_effects
-from .records import Record, RecordError
+from ..mechanics.effects import Effect, parse_effects
+from .record import Record, RecordError
 
 # What a flight by --inputs takes over from the record it flies (the rest comes from the sensor model).
 INHERITED_META = ("rate_hz", "channel_rate_hz", "noise_std", "camera", "markers_canopy_m", "vehicle")
@@ -117,7 +117,7 @@ def simulate_record(source: Card | Record | str, duration: float | None = None, 
     effects: as parse_effects; heading [rad]: initial heading (default: data/flightsim.toml for a
     card, the record's first psi samples for a record); params: parameter overrides by name."""
     effects: list[Effect] = parse_effects(effects)
-    from .flight import Flight
+    from ..mechanics.flight import Flight
     from .sensors import record_meta_template, sensor_table
     say = progress or (lambda message: None)
     t, dl, dr, meta, heading, card_name, inputs_from = _flight_plan(source, duration, heading, record_meta_template())
@@ -168,7 +168,7 @@ def simulation_files(dest) -> list:
     """[NAME.csv, NAME.json, NAME.truth.json] of the stem dest (NAME, NAME.csv or NAME.json)."""
     from pathlib import Path
 
-    from .records import record_files
+    from .record import record_files
     csv_path, json_path = record_files(dest)
     return [csv_path, json_path, Path(f"{csv_path.with_suffix('')}.truth.json")]
 
@@ -178,8 +178,8 @@ def write_simulation(record: Record, truth: dict, dest) -> list:
     dest is the stem NAME (a path). Returns the paths written."""
     import json
 
-    from .atomic import atomic_outputs
-    from .records import write_record
+    from ..atomic import atomic_outputs
+    from .record import write_record
     text = json.dumps(truth, indent=1, allow_nan=False) + "\n"   # fails here, before any file is written
     *pair, truth_path = simulation_files(dest)
     paths = write_record(record, pair[0])

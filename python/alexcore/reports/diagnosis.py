@@ -10,7 +10,7 @@ import io
 
 import numpy as np
 
-from . import statistics as st
+from ..diagnosis import statistics as st
 
 
 def _plt():

@@ -8,8 +8,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .config import settings  # noqa: E402
-from .records import CHANNELS  # noqa: E402
+from ..config import settings  # noqa: E402
+from ..records.record import CHANNELS  # noqa: E402
 
 
 def _display(channel: str) -> tuple[str, float]:

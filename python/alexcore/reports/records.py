@@ -11,11 +11,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .atomic import atomic_outputs
-from .config import settings
+from ..atomic import atomic_outputs
+from ..config import settings
 
 if TYPE_CHECKING:
-    from .records import Record
+    from ..records.record import Record
 
 FIGURES: dict[str, dict] = settings("plots")
 LINESTYLES = ["-", "--", ":", "-."]
@@ -47,7 +47,7 @@ def plot_record_figure(records, fig_key: str, path) -> Path:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from .records import Record, RecordError
+    from ..records.record import Record, RecordError
     records = [records] if isinstance(records, Record) else list(records)
     if not records:
         raise RecordError("plot: no records given")
