@@ -353,15 +353,15 @@ def fake_track(video, meta, progress=None):
 
 
 def test_track_outputs_all_or_nothing_with_ordinary_mode(small, tmp_path, monkeypatch):
-    import alexcore.commands.track as track_command
     import alexcore.reconstruction.video
+    import alexcore.reports.video
     monkeypatch.setattr(alexcore.reconstruction.video, "track", fake_track)
     argv = ["track", "v.mp4", "--record", str(small.with_suffix(".json")), "--out", str(tmp_path / "t.csv"),
             "--plot", str(tmp_path / "t.png")]
 
     def disk_full(df, path):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-    monkeypatch.setattr(track_command, "plot", disk_full)
+    monkeypatch.setattr(alexcore.reports.video, "plot_track", disk_full)
     assert main(argv) == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.csv", "s.json"]   # no t.csv, no temporaries
     monkeypatch.undo()

@@ -7,8 +7,9 @@ import pandas as pd
 import pytest
 
 from alexcore.mechanics import studies
-from alexcore.records.cards import load_card
 from alexcore.mechanics.studies import NOMINAL, RIGID, Run
+from alexcore.records.cards import load_card
+from alexcore.reports.studies import plot_doubling, plot_switches
 
 T = np.arange(0, 25.0 + 1e-9, 0.02)
 
@@ -77,8 +78,7 @@ def test_tables_and_plots_are_written(tmp_path):
         back = pd.read_csv(csv)
         assert list(back.columns) == list(table.columns) and len(back) == len(table)
         assert md.read_text().startswith("| " + " | ".join(table.columns))
-    for path in (studies.plot_switches(runs, sw, tmp_path / "switches.png"),
-                 studies.plot_doubling(dbl, tmp_path / "doubling.png")):
+    for path in (plot_switches(runs, sw, tmp_path / "switches.png"), plot_doubling(dbl, tmp_path / "doubling.png")):
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

@@ -46,7 +46,7 @@ _LAZY = {
     "records.record": ["Maneuver", "Record", "RecordError", "load_mapping", "read_csv_mapped", "read_record",
                        "record_files", "require_channels", "validate_record", "write_record"],
     "records.cards": ["Card", "CardError", "card_names", "inputs_from_record", "load_card"],
-    "records.sensors": ["SENSOR_CHANNELS", "camera_model", "dryden_psd", "measure_trajectory", "plot_turbulence_spectra",
+    "records.sensors": ["SENSOR_CHANNELS", "camera_model", "dryden_psd", "measure_trajectory",
                         "record_meta_template", "sensor_config", "sensor_table", "turbulence_series", "video_dropouts"],
     "records.synthetic": ["simulate_record", "write_simulation"],
     # Mechanics: the effect library and the section-10 studies (docs/effects.md, docs/studies.md).
@@ -60,6 +60,7 @@ _LAZY = {
     "reconstruction.flight_path": ["Reconstruction", "reconstruct", "reconstruction_options", "write_reconstruction"],
     # Reports: figures.
     "reports.records": ["plot_inputs", "plot_record_figure", "plot_relative_motion", "plot_sensors"],
+    "reports.turbulence": ["plot_turbulence_spectra"],
 }
 _LAZY_NAMES = {name: module for module, names in _LAZY.items() for name in names}
 _STAGES = {module.split(".")[0] for module in _LAZY}

@@ -1,7 +1,7 @@
 """alexcore demo: the main job on the built-in ALEX model: simulate a
 training and a hold-out flight (cards A and B), trim and natural modes,
 fit the paper's 13 lateral parameters from offset start values, validate on
-the hold-out flight, and write a report with its figures."""
+the hold-out flight, and write a report with its figures (reports.demo)."""
 import json
 import sys
 import time
@@ -23,6 +23,7 @@ def run(args):
     from ..fitting.flight_fit import fit_records
     from ..mechanics.flight import Flight
     from ..mechanics.modes import trim_modes
+    from ..reports.demo import demo_report
     from ..reports.fit import plot_fit
     out = prepare_output(args.out, directory=True)
     say = lambda m: print(f"[demo] {m}", file=sys.stderr, flush=True)
@@ -43,24 +44,6 @@ def run(args):
         fj.write_text(json.dumps(fit.to_json(), indent=1))
         plot_fit(fit, fp)
         mj.write_text(json.dumps(modes, indent=1))
-        truth = flight.parameters
-        lines = ["# alexcore demo report", "",
-                 f"Trim: airspeed {trim.airspeed:.2f} m/s, horizontal {trim.horizontal_speed:.2f} m/s, "
-                 f"sink {trim.sink_rate:.2f} m/s, L/D {trim.glide_ratio:.2f}, alpha {trim.alpha * 57.2958:.1f} deg", "",
-                 "## Modes about trim", "", "| f [Hz] | damping | label |", "|---|---|---|"]
-        lines += [f"| {m['freq_hz']:.3f} | {m['damping']:.3f} | {m['label']} |" for m in modes if m["freq_hz"] > 0]
-        lines += ["", f"## Fit of {len(names)} parameters (start +{100 * args.offset:.0f} %), card A; hold-out card B", "",
-                  "| parameter | truth | estimate | CR std | error / std |", "|---|---|---|---|---|"]
-        for n, e in fit.result.parameters.items():
-            lines.append(f"| {n} | {truth[n]:.5g} | {e.value:.5g} | {e.std:.3g} | {(e.value - truth[n]) / e.std:+.2f} |")
-        lines += ["", f"Cost {fit.result.cost_initial:.6g} -> {fit.result.cost:.6g}; hold-out cost "
-                      f"{fit.holdout['cost']:.4f} per sample.", "", "| channel | fit RMS | hold-out RMS | hold-out Theil |",
-                  "|---|---|---|---|"]
-        for c, s in fit.result.channels.items():
-            h = fit.holdout["channels"][c]
-            lines.append(f"| {c} | {s.rms:.4g} | {h['rms']:.4g} | {h['theil']:.3f} |")
-        lines += [f"", f"Highly correlated: {', '.join(f'{a}/{b} ({r:+.2f})' for a, b, r in fit.result.highly_correlated) or 'none'}",
-                  "", f"Wall time {time.perf_counter() - t0:.1f} s.", ""]
-        rp.write_text("\n".join(lines))
+        rp.write_text(demo_report(trim, modes, fit, names, args.offset, flight.parameters, time.perf_counter() - t0))
     print((out / "report.md").read_text())
     say(f"wrote {out}/report.md, fit.json, fit.png, modes.json, train/holdout records")

@@ -15,6 +15,7 @@ def run(args):
     from alexcore.atomic import atomic_outputs, prepare_output
     from alexcore.records.record import read_json
     from alexcore.reconstruction.video import COASTED, LOST, TRACKED, track
+    from alexcore.reports.video import plot_track
     outputs = [prepare_output(args.out)] + ([prepare_output(args.plot)] if args.plot is not None else [])
     if len({p.resolve() for p in outputs}) < len(outputs):
         raise ValueError(f"track: --out and --plot name the same file {args.out}")
@@ -27,7 +28,7 @@ def run(args):
     with atomic_outputs(*outputs) as temps:   # the CSV and the plot appear together or not at all
         df.to_csv(temps[0], index=False, float_format="%.7g")
         if args.plot is not None:
-            plot(df, temps[1])
+            plot_track(df, temps[1])
     q = df["quality"].value_counts()
     good = df["quality"] == TRACKED
     print(f"{args.out}: {len(df)} frames, {q.get(TRACKED, 0)} tracked, {q.get(COASTED, 0)} coasted, "
@@ -36,18 +37,3 @@ def run(args):
     if args.plot is not None:
         print(f"{args.plot}: plot written")
 
-
-def plot(df, path):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(4, 1, sharex=True, figsize=(10, 8))
-    for ax, col, unit in zip(axes, ["xm", "ym", "psi_rel"], ["m", "m", "rad"]):
-        ax.plot(df["t"], df[col], lw=0.8)
-        ax.set_ylabel(f"{col} [{unit}]")
-    axes[3].step(df["t"], df["quality"], where="mid", lw=0.8)
-    axes[3].set_yticks([0, 1, 2], ["tracked", "coasted", "lost"])
-    axes[3].set_xlabel("t [s]")
-    fig.tight_layout()
-    fig.savefig(path, format="png", dpi=100)
-    plt.close(fig)

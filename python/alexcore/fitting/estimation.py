@@ -216,39 +216,8 @@ class FitResult:
 
     def plot(self, path, t=None):
         """Measured and model outputs per channel, residuals beneath, as a PNG (written whole)."""
-        import os
-        import tempfile
-
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        ym = np.vstack(self.model_outputs) if isinstance(self.model_outputs, list) else self.model_outputs
-        e = np.vstack(self.residuals) if isinstance(self.residuals, list) else self.residuals
-        x = np.arange(len(ym)) if t is None else np.asarray(t)
-        names = list(self.channels)
-        fig, axes = plt.subplots(len(names), 2, figsize=(11, 1.8 * len(names)), sharex=True, squeeze=False)
-        for j, name in enumerate(names):
-            axes[j, 0].plot(x, ym[:, j] + e[:, j], "k", lw=0.8, label="measured")
-            axes[j, 0].plot(x, ym[:, j], "r", lw=0.8, label="simulated" if self.method == "output-error" else "predicted")
-            axes[j, 0].set_ylabel(name)
-            axes[j, 1].plot(x, e[:, j], "b", lw=0.6)
-            c = self.channels[name]
-            axes[j, 1].set_title(f"RMS {c.rms:.3g}, Theil {c.theil:.3f}, Ljung-Box p {c.ljung_box_p:.2g}", fontsize=8)
-        axes[0, 0].legend(fontsize=7)
-        axes[0, 0].set_title(f"{self.method}: cost {self.cost:.6g}")
-        axes[-1, 0].set_xlabel("t [s]" if t is not None else "sample")
-        axes[-1, 1].set_xlabel("t [s]" if t is not None else "sample")
-        fig.tight_layout()
-        fd, tmp = tempfile.mkstemp(suffix=".png", dir=os.path.dirname(os.path.abspath(path)))
-        os.close(fd)
-        try:
-            fig.savefig(tmp, dpi=90)
-            os.replace(tmp, path)
-        finally:
-            plt.close(fig)
-            if os.path.exists(tmp):
-                os.remove(tmp)
+        from ..reports.fit import plot_estimate
+        plot_estimate(self, path, t)
 
     def most_correlated(self):
         """(name, name, r) of the pair with the largest |r|."""

@@ -259,76 +259,6 @@ def _write_table(table: pd.DataFrame, out: Path, stem: str) -> list[Path]:
     return paths
 
 
-def _figure(rows: int, height: float = 2.4):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    fig = Figure(figsize=(10, 1.2 + height * rows), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig, fig.subplots(rows, 1, squeeze=False)[:, 0]
-
-
-def _save(fig, path: Path) -> Path:
-    with atomic_outputs(path) as (tmp,):
-        fig.savefig(tmp, format="png", dpi=110)
-    return path
-
-
-def plot_switches(runs: dict[str, Run], table: pd.DataFrame, path: Path) -> Path:
-    """Fig. 12 of the paper: psi_rel nominal and with each branch off, the contributions, the shares."""
-    fig, (a, b, c) = _figure(3)
-    nom = runs[NOMINAL]
-    a.plot(nom.t, np.degrees(nom.channels["psi_rel"]), "k", lw=1.4, label="nominal")
-    rows = table[table["switch"] != "(nominal)"]
-    for k, n in enumerate(rows["switch"]):
-        r = runs[f"without {n}"]
-        a.plot(r.t, np.degrees(r.channels["psi_rel"]), lw=0.8, color=f"C{k}", label=f"without {n}")
-        b.plot(r.t, np.degrees(nom.channels["psi_rel"] - r.channels["psi_rel"]), lw=0.8, color=f"C{k}", label=n)
-    a.set_ylabel("psi_rel [deg]")
-    b.set_ylabel("contribution [deg]")
-    b.set_xlabel("t [s]")
-    for ax in (a, b):
-        ax.grid(True, lw=0.3)
-        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
-    c.barh(rows["switch"], rows["share"].fillna(0.0), color=[f"C{k}" for k in range(len(rows))])
-    c.invert_yaxis()
-    c.set_xlabel("share of the nominal psi_rel: RMS(contribution) / RMS(nominal)")
-    c.grid(True, axis="x", lw=0.3)
-    fig.suptitle("Branch switches: contributions to the relative yaw (standard input)", fontsize=10)
-    return _save(fig, path)
-
-
-def plot_doubling(table: pd.DataFrame, path: Path) -> Path:
-    fig, (ax,) = _figure(1, height=0.28 * len(table) + 1.0)
-    y = np.arange(len(table))
-    width = 0.8 / len(settings("studies")["channels"])
-    for k, c in enumerate(settings("studies")["channels"]):
-        ax.barh(y + (k - 1) * width, table[f"d_{c}"].fillna(0.0), height=width, label=c, color=f"C{k}")
-    ax.set_yticks(y, table["parameter"])
-    ax.invert_yaxis()
-    ax.set_xlabel("RMS(response doubled - nominal) / RMS(nominal)")
-    ax.grid(True, axis="x", lw=0.3)
-    ax.legend(fontsize=8)
-    fig.suptitle("Parameter doubling: change of the relative-motion response, ranked", fontsize=10)
-    return _save(fig, path)
-
-
-def plot_rigid(runs: dict[str, Run], path: Path) -> Path:
-    fig, axes = _figure(3)
-    for label, style in ((NOMINAL, "-"), (RIGID, "--")):
-        r = runs[label]
-        name = "flexible" if label == NOMINAL else "rigid"
-        axes[0].plot(r.t, np.degrees(r.heading_rate), style, lw=1.0, label=name)
-        axes[1].plot(r.t, np.degrees(r.heading), style, lw=1.0, label=name)
-        axes[2].plot(r.t, np.degrees(r.channels["psi_rel"]), style, lw=1.0, label=name)
-    for ax, ylabel in zip(axes, ("capsule heading rate [deg/s]", "heading change [deg]", "psi_rel [deg]")):
-        ax.set_ylabel(ylabel)
-        ax.grid(True, lw=0.3)
-        ax.legend(fontsize=8)
-    axes[-1].set_xlabel("t [s]")
-    fig.suptitle("Rigid against flexible system (standard input)", fontsize=10)
-    return _save(fig, path)
-
-
 def run_study(which: str | list[str], out_dir, workers: int | None = None, progress=None) -> dict[str, pd.DataFrame]:
     """Run the studies ("switches", "doubling", "rigid" or "all"), write DIR/<study>.png, .csv, .md;
     return the tables by study."""
@@ -336,6 +266,7 @@ def run_study(which: str | list[str], out_dir, workers: int | None = None, progr
     unknown = [w for w in which if w not in STUDIES]
     if unknown:
         raise ValueError(f"unknown study {', '.join(map(repr, unknown))} (known: {', '.join(STUDIES)}, all)")
+    from ..reports.studies import plot_doubling, plot_rigid, plot_switches   # here: they import this module
     from .flight import Flight
     say = progress or (lambda message: None)
     out = Path(out_dir)

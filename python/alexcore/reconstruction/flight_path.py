@@ -273,56 +273,12 @@ def reconstruct(record, options=None, *, noise_std: dict | None = None, rate_hz:
 
 # --- output -----------------------------------------------------------------
 
-def _plot(result: Reconstruction, measured: pd.DataFrame, path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    s, ch, t = result.states, result.channels, result.channels["t"]
-    fig, ax = plt.subplots(3, 2, figsize=(12, 10))
-    a = ax[0, 0]
-    a.plot(measured["y_e"], measured["x_n"], ".", ms=1, color="0.6", label="GPS")
-    a.plot(ch["y_e"], ch["x_n"], "C0", lw=1, label="reconstructed")
-    a.set(xlabel="y_e [m]", ylabel="x_n [m]", title="track", aspect="equal")
-    a.legend()
-    a = ax[0, 1]
-    for c, col in (("vn", "C0"), ("ve", "C1"), ("vd", "C2")):
-        a.plot(t, measured[c], ".", ms=1, color=col, alpha=0.3)
-        a.plot(t, ch[c], col, lw=1, label=c)
-    a.set(xlabel="t [s]", ylabel="[m/s]", title="ground velocity: GPS (dots) vs reconstructed")
-    a.legend()
-    a = ax[1, 0]
-    for c, col in (("wind_n", "C0"), ("wind_e", "C1")):
-        a.plot(t, s[c], col, label=c)
-        a.fill_between(t, s[c] - s["std_" + c], s[c] + s["std_" + c], color=col, alpha=0.2)
-    a.set(xlabel="t [s]", ylabel="[m/s]",
-          title=f"wind {result.wind['speed']:.2f} m/s from {result.wind['from_deg']:.0f} deg (±1σ)")
-    a.legend()
-    a = ax[1, 1]
-    a.plot(t, s["airspeed"], "C0", label="airspeed V_a [m/s]")
-    a.fill_between(t, s["airspeed"] - s["std_airspeed"], s["airspeed"] + s["std_airspeed"], color="C0", alpha=0.2)
-    a.set(xlabel="t [s]", ylabel="[m/s]", title="airspeed and heading offset")
-    b = a.twinx()
-    b.plot(t, np.degrees(s["heading_offset"]), "C3", lw=1)
-    b.set_ylabel("heading offset [deg]", color="C3")
-    for a, cols, unit, what in ((ax[2, 0], CHANNELS["gyro"], "rad/s", "rates"),
-                                (ax[2, 1], CHANNELS["accel"], "m/s²", "specific force")):
-        for c, col in zip(cols, ("C0", "C1", "C2")):
-            a.plot(t, measured[c], color=col, lw=0.5, alpha=0.4)
-            a.plot(t, ch[c], col, lw=1, label=c)
-        a.set(xlabel="t [s]", ylabel=f"[{unit}]", title=f"{what}: measured (pale) vs corrected")
-        a.legend()
-    fig.suptitle(f"flight-path reconstruction of {result.name}")
-    fig.tight_layout()
-    fig.savefig(path, dpi=90, format="png")
-    plt.close(fig)
-
-
 def write_reconstruction(result: Reconstruction, out_dir) -> dict:
     """Write NAME_reconstructed.csv/.json (the record with its IMU, attitude and
     GPS channels replaced by the reconstruction, same FORMAT), the report
     NAME_reconstruction.json and the plot NAME_reconstruction.png, as one
     whole-or-nothing group (atomic_outputs). Returns the paths by kind."""
+    from ..reports.reconstruction import plot_reconstruction   # here: it imports this module
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     stem = result.name
@@ -348,5 +304,5 @@ def write_reconstruction(result: Reconstruction, out_dir) -> dict:
         frame.to_csv(tmp["csv"], index=False, float_format="%.9g", na_rep="")
         tmp["json"].write_text(json.dumps(meta, indent=1) + "\n")
         tmp["report"].write_text(json.dumps(result.report(), indent=1) + "\n")
-        _plot(result, measured.assign(t=result.channels["t"]), tmp["plot"])
+        plot_reconstruction(result, measured.assign(t=result.channels["t"]), tmp["plot"])
     return paths

@@ -11,7 +11,6 @@ choices: docs/sensors.md; defaults: data/sensors.toml.
 from __future__ import annotations
 
 import copy
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -170,31 +169,3 @@ def dryden_psd(f_hz, sigma: float, length_m: float, airspeed_ms: float, lateral:
     x = (T * w) ** 2
     phi = sigma**2 * T / np.pi * ((1 + 3 * x) / (1 + x) ** 2 if lateral else 2 / (1 + x))
     return 2 * np.pi * phi
-
-
-def plot_turbulence_spectra(path, w20_ms: float = 7.7, altitude_m: float = 900.0, airspeed_ms: float = 10.7,
-                            dt: float = 0.1, duration: float = 2.0e5, seed: int = 0) -> Path:
-    """PNG: Welch PSD of a long turbulence_series realisation against the Dryden spectra, per component."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    from scipy import signal
-
-    from ..atomic import atomic_outputs
-    g = _core.turbulence_series(w20_ms, altitude_m, airspeed_ms, dt, duration, int(seed))
-    s = _core.dryden_scales(w20_ms, altitude_m)
-    fig = Figure(figsize=(10, 3.6), layout="constrained")
-    FigureCanvasAgg(fig)
-    for j, name in enumerate("uvw"):
-        ax = fig.add_subplot(1, 3, j + 1)
-        f, S = signal.welch(g[:, j], fs=1 / dt, nperseg=2**14)
-        f, S = f[1:], S[1:]
-        ax.loglog(f, S, lw=0.8, label=f"realisation (std {g[:, j].std():.3f} m/s)")
-        ax.loglog(f, dryden_psd(f, s["sigma"][j], s["length"][j], airspeed_ms, j > 0), "k--", label=(
-            f"Dryden: σ {s['sigma'][j]:.3f} m/s, L {s['length'][j]:.0f} m"))
-        ax.set(title=f"gust {name}", xlabel="f [Hz]", ylabel="PSD [(m/s)²/Hz]")
-        ax.legend(fontsize=7)
-    fig.suptitle(f"Dryden turbulence, W20 {w20_ms:g} m/s, h {altitude_m:g} m, V {airspeed_ms:g} m/s, seed {seed}")
-    path = Path(path)
-    with atomic_outputs(path) as (tmp,):
-        fig.savefig(tmp, format="png", dpi=110)
-    return path

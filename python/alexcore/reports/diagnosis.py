@@ -1,36 +1,19 @@
-"""The diagnosis as a self-contained HTML page (PNG figures inlined as base64): the path from the
-baseline through each added effect to what remains against the noise floor (a cost waterfall),
-where the misfit lies, the candidates of every step, and per step before/after time series and
-residual spectra of the channels that hold the misfit."""
+"""The diagnosis as a self-contained HTML page (PNG figures in the style of reports.figures, inlined
+as base64): the path from the baseline through each added effect to what remains against the noise
+floor (a cost waterfall), where the misfit lies, the candidates of every step, and per step
+before/after time series and residual spectra of the channels that hold the misfit."""
 from __future__ import annotations
 
-import base64
 import html
-import io
 
 import numpy as np
 
 from ..diagnosis import statistics as st
-
-
-def _plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
-def _png(fig) -> str:
-    plt = _plt()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    plt.close(fig)
-    return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode()
+from .figures import figure, png_data_uri
 
 
 def _waterfall(report) -> str:
     """Hold-out cost of the baseline, after each selected (or rejected) step, and the noise floor."""
-    plt = _plt()
     base = report["baseline"]["holdout_cost"]
     labels, costs, colours = ["baseline"], [base], ["C0"]
     for s in report["steps"]:
@@ -38,7 +21,7 @@ def _waterfall(report) -> str:
         costs.append(s["gap"]["cost"])
         colours.append("0.6" if "rejected" in s else "C2")
     floor = report["verdict"]["remaining_gap"]["noise_floor"]
-    fig, ax = plt.subplots(figsize=(8, 3.4))
+    fig, ax = figure((8, 3.4))
     x = np.arange(len(costs))
     low = 0.5 * min(costs + [floor])   # log axis: the baseline's bar starts below everything
     tops = [base] + costs[:-1]
@@ -53,21 +36,18 @@ def _waterfall(report) -> str:
     ax.set_ylim(low, max(costs) * 1.5)
     ax.set_ylabel("hold-out cost J (log)")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    return _png(fig)
+    return png_data_uri(fig, dpi=90)
 
 
 def _where_figure(where) -> str:
-    plt = _plt()
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    fig, axes = figure((13, 3.6), 1, 3)
     for ax, key, label in zip(axes, ("channels", "segments", "bands"), ("channel", "maneuver segment", "band [Hz]")):
         items = where[key][:10]
         names = [d["name"] if key != "bands" else f"{d['f_lo_hz']:g}-{d['f_hi_hz']:g}" for d in items]
         ax.barh(range(len(items))[::-1], [d["share"] for d in items], color="C0")
         ax.set_yticks(range(len(items))[::-1], names, fontsize=8)
         ax.set_xlabel(f"share of the hold-out misfit ({label})")
-    fig.tight_layout()
-    return _png(fig)
+    return png_data_uri(fig, dpi=90)
 
 
 def _misfit_channels(runs, channels, n=3) -> list[str]:
@@ -79,12 +59,11 @@ def _misfit_channels(runs, channels, n=3) -> list[str]:
 def _before_after(before, after, label_before, label_after, channels) -> str:
     """Measured, before and after on the channels where the misfit before lies, and their
     residual spectra (first hold-out record)."""
-    plt = _plt()
     show = _misfit_channels(before, channels)
     rec, M, Y0 = before[0]
     Y1 = after[0][2]
     t = rec.t
-    fig, axes = plt.subplots(len(show), 2, figsize=(13, 2.6 * len(show)), squeeze=False)
+    fig, axes = figure((13, 2.6 * len(show)), len(show), 2, squeeze=False)
     for i, c in enumerate(show):
         j = channels.index(c)
         ok = ~np.isnan(M[:, j])
@@ -105,8 +84,7 @@ def _before_after(before, after, label_before, label_after, channels) -> str:
     axes[0, 1].legend(fontsize=7, loc="lower left")
     axes[-1, 0].set_xlabel("t [s] (first hold-out record)")
     axes[-1, 1].set_xlabel("f [Hz]")
-    fig.tight_layout()
-    return _png(fig)
+    return png_data_uri(fig, dpi=90)
 
 
 def _candidate_rows(cands) -> str:

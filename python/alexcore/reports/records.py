@@ -1,4 +1,4 @@
-"""Figures of flight records (matplotlib Agg, PNG, written atomically).
+"""Figures of flight records (in the style of reports.figures).
 
 The figures' panels are listed in data/plots.toml. Several records overlay (e.g. measured and
 simulated); the maneuvers of the first record that has some are shaded and labelled. Channels at a lower rate than the
@@ -11,8 +11,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..atomic import atomic_outputs
 from ..config import settings
+from .figures import figure, save_png
 
 if TYPE_CHECKING:
     from ..records.record import Record
@@ -43,10 +43,7 @@ def _shade_maneuvers(axes, record: Record) -> None:
 
 def plot_record_figure(records, fig_key: str, path) -> Path:
     """Draw figure ``fig_key`` of data/plots.toml for one record or a list of them into PNG ``path``."""
-    # Here, not at the top: the command line lists the figures without loading matplotlib and pandas.
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
+    # Here, not at the top: the command line lists the figures without loading pandas.
     from ..records.record import Record, RecordError
     records = [records] if isinstance(records, Record) else list(records)
     if not records:
@@ -59,9 +56,8 @@ def plot_record_figure(records, fig_key: str, path) -> Path:
         wanted = sorted({c for p in spec["panels"] for c in p["channels"]})
         raise RecordError(f"{records[0].where.data_file}: none of the channels of figure '{fig_key}' "
                           f"({', '.join(wanted)}) is in the record")
-    fig = Figure(figsize=(10, 1.6 + 2.0 * len(panels)), layout="constrained")
-    FigureCanvasAgg(fig)
-    axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
+    fig, axes = figure((10, 1.6 + 2.0 * len(panels)), len(panels), 1, sharex=True, squeeze=False)
+    axes = axes[:, 0]
     for ax, panel in zip(axes, panels):
         single = len(panel["channels"]) == 1
         for k, rec in enumerate(records):
@@ -82,10 +78,7 @@ def plot_record_figure(records, fig_key: str, path) -> Path:
     if with_card:
         _shade_maneuvers(axes, with_card[0])
     fig.suptitle(f"{spec['title']} — {', '.join(r.name for r in records)}", fontsize=10)
-    path = Path(path)
-    with atomic_outputs(path) as (tmp,):
-        fig.savefig(tmp, format="png", dpi=120)
-    return path
+    return save_png(fig, path, dpi=120)
 
 
 def plot_relative_motion(records, path) -> Path:
