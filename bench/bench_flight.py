@@ -32,7 +32,7 @@ def fly(flight, t, dl, dr, trim, meta):
 def main():
     t, dl, dr, meta, heading, _, _ = _flight_plan("A", None, None, record_meta_template())
     flight = Flight.build()
-    trim = flight.trim(float(dl[0]), float(dr[0]), heading=heading, position=tuple(settings("flightsim")["start_position_ned_m"]))
+    trim = flight.trim(float(dl[0]), float(dr[0]), heading=heading, position=tuple(settings("synthetic")["start_position_ned_m"]))
     best = min((fly(flight, t, dl, dr, trim, meta) for _ in range(RUNS)), key=lambda r: r["total"])
     duration = float(t[-1] - t[0])
     rtf = duration / best["total"]

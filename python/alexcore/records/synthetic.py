@@ -3,7 +3,7 @@ effect library switched on, and measure the flight with the sensor model (``alex
 
 The flight starts at trim (alexcore.mechanics.flight.Flight.trim) at the record's start position and the
 initial heading; process-side effects act in the flight, measurement-side ones in the sensors.
-Defaults are in data/flightsim.toml; see docs/cards.md and docs/effects.md.
+Defaults are in data/synthetic.toml; see docs/cards.md and docs/effects.md.
 """
 from __future__ import annotations
 
@@ -28,8 +28,8 @@ def stderr_progress(message: str) -> None:
 
 def initial_heading(record: Record, window_s: float | None = None) -> float:
     """The record's initial heading [rad]: circular mean of its psi samples in the first window_s
-    (default: heading_window_s of data/flightsim.toml)."""
-    window_s = settings("flightsim")["heading_window_s"] if window_s is None else window_s
+    (default: heading_window_s of data/synthetic.toml)."""
+    window_s = settings("synthetic")["heading_window_s"] if window_s is None else window_s
     psi = record.channel("psi")
     t = record.t
     ok = np.isfinite(psi) & (t <= t[0] + window_s)
@@ -43,11 +43,11 @@ def initial_heading(record: Record, window_s: float | None = None) -> float:
 
 
 def check_duration(duration) -> float:
-    """A flight's duration [s]: a positive, finite number up to max_duration_s (data/flightsim.toml)."""
-    top = settings("flightsim")["max_duration_s"]
+    """A flight's duration [s]: a positive, finite number up to max_duration_s (data/synthetic.toml)."""
+    top = settings("synthetic")["max_duration_s"]
     if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not 0 < duration <= top:
         raise ValueError(f"duration must be a number of seconds in (0, {top:g}] (max_duration_s of "
-                         f"data/flightsim.toml), got {duration!r}")
+                         f"data/synthetic.toml), got {duration!r}")
     return float(duration)
 
 
@@ -103,7 +103,7 @@ def _flight_plan(source, duration, heading, meta_template: dict):
     t = np.arange(int(round(card.duration_s * rate)) + 1) / rate
     dl, dr = card.inputs(t)
     meta["maneuvers"] = card.maneuvers
-    heading = math.radians(settings("flightsim")["heading_deg"]) if heading is None else heading
+    heading = math.radians(settings("synthetic")["heading_deg"]) if heading is None else heading
     return t, dl, dr, meta, heading, card.name, None
 
 
@@ -114,7 +114,7 @@ def simulate_record(source: Card | Record | str, duration: float | None = None, 
     return the synthetic record and its truth (the NAME.truth.json dict).
 
     duration [s]: the card cut or extended with trim (default: the card's), or the record cut;
-    effects: as parse_effects; heading [rad]: initial heading (default: data/flightsim.toml for a
+    effects: as parse_effects; heading [rad]: initial heading (default: data/synthetic.toml for a
     card, the record's first psi samples for a record); params: parameter overrides by name."""
     effects: list[Effect] = parse_effects(effects)
     from ..mechanics.flight import Flight
@@ -125,7 +125,7 @@ def simulate_record(source: Card | Record | str, duration: float | None = None, 
     started = time.perf_counter()
     say(f"simulate: building the flight model (effects: {', '.join(e.name for e in effects) or 'none'})")
     flight = Flight.build(effects=effects, params=params or {}, model_file=model_file)
-    position = tuple(settings("flightsim")["start_position_ned_m"])
+    position = tuple(settings("synthetic")["start_position_ned_m"])
     trim = flight.trim(delta_l=float(dl[0]), delta_r=float(dr[0]), heading=heading, position=position)
     say(f"simulate: trim at heading {math.degrees(heading):.1f} deg: airspeed {trim.airspeed:.2f} m/s, "
         f"sink {trim.sink_rate:.2f} m/s, L/D {trim.glide_ratio:.2f}")
@@ -156,7 +156,7 @@ def simulate_record(source: Card | Record | str, duration: float | None = None, 
                     "lateral_parameters": list(flight.lateral_parameters),
                     "trim": {"airspeed_ms": float(trim.airspeed), "sink_rate_ms": float(trim.sink_rate),
                              "glide_ratio": float(trim.glide_ratio), "alpha_rad": float(trim.alpha)}},
-        "simulator": settings("flightsim")["simulator"],
+        "simulator": settings("synthetic")["simulator"],
         # Without the wall-clock time: the same command and seed write the same bytes.
         "simulation_stats": _jsonable({k: v for k, v in traj.stats.items() if k != "wall_s"}),
     }
