@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 import re
-from alexcore.records.cards import CardError, LIMITS, card_from_dict, card_names, inputs_from_record, load_card
+from alexcore.records.cards import CardError, card_from_dict, card_names, inputs_from_record, limits, load_card
 from alexcore.records.record import Record, RecordError, read_record
 
 DEV = "flight-data/dev"
@@ -52,7 +52,7 @@ def test_builtin_cards_load_and_stay_within_the_stroke():
         t = np.linspace(0.0, card.duration_s, 4001)
         dl, dr = card.inputs(t)
         assert dl.min() >= 0.0 and dr.min() >= 0.0
-        assert max(dl.max(), dr.max()) <= LIMITS["stroke_max_m"]
+        assert max(dl.max(), dr.max()) <= limits()["stroke_max_m"]
         starts = [m["t_start"] for m in card.maneuvers]
         assert starts == sorted(starts) and card.maneuvers[-1]["t_end"] <= card.duration_s
         if name != "trim":

@@ -4,9 +4,10 @@ file, and carries more information than the reference card cut to the same lengt
 import numpy as np
 import pytest
 
+from alexcore.config import settings
 from alexcore.fitting import design
-from alexcore.records.cards import LIMITS, load_card
 from alexcore.fitting.flight_fit import fit_records
+from alexcore.records.cards import limits, load_card
 from alexcore.records.synthetic import simulate_record
 
 
@@ -31,11 +32,13 @@ def test_design_command_writes_a_card_richer_than_the_reference(tmp_path, capsys
     assert card.duration_s == pytest.approx(20.0)
     t = np.linspace(0.0, 20.0, 2001)
     dl, dr = card.inputs(t)
-    assert np.all((0.0 <= dl) & (dl <= LIMITS["stroke_max_m"])) and np.all((0.0 <= dr) & (dr <= LIMITS["stroke_max_m"]))
+    full = limits()["stroke_max_m"]
+    assert np.all((0.0 <= dl) & (dl <= full)) and np.all((0.0 <= dr) & (dr <= full))
     assert max(np.ptp(dl), np.ptp(dr)) > 0.1                   # it does fly maneuvers
     params = ["Cnda", "Cnr", "Clp", "Clb"]
     ours = design.card_information(card, params)
-    reference = design.card_information(load_card(design.SETTINGS["reference_card"]).for_duration(20.0), params)
+    reference_card = load_card(settings("design")["design"]["reference_card"]).for_duration(20.0)
+    reference = design.card_information(reference_card, params)
     assert ours.log_det() > reference.log_det() + 1.0
     assert max(ours.relative_std().values()) < max(reference.relative_std().values())
 

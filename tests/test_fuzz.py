@@ -28,9 +28,9 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import alexcore as ac
-from alexcore.mechanics.effects import LIBRARY, EffectError, parse_effects
+from alexcore.mechanics.effects import EffectError, parse_effects, registry
 from alexcore.mechanics.model import DATA_DIR, ModelFileError
-from alexcore.records.record import CHANNELS, UNITS, RecordError, load_mapping, read_csv_mapped
+from alexcore.records.record import RecordError, channels, load_mapping, read_csv_mapped, units
 
 from conftest import SHARED
 
@@ -59,7 +59,7 @@ def check_record(rec):
     """What a record that loaded must satisfy: finite times, no infinite sample."""
     assert np.all(np.isfinite(rec.t))
     for c in rec.channels:
-        if c in CHANNELS:
+        if c in channels():
             assert not np.any(np.isinf(rec.channel(c))), c
 
 
@@ -244,13 +244,13 @@ COLUMNS = [*PLAIN, "nope", "", "t"]
 MAP_SPEC = st.one_of(
     st.sampled_from(COLUMNS),
     st.fixed_dictionaries({"column": st.sampled_from(COLUMNS)},
-                          optional={"unit": st.sampled_from([*UNITS, "fortnights", "", "DEG"])}),
+                          optional={"unit": st.sampled_from([*units(), "fortnights", "", "DEG"])}),
     st.integers(), st.none(), JSON_VALUE)
 VALID_MAPPING = {"t": "time", "delta_l": "left", "delta_r": "right"}
 # A valid mapping with entries dropped, replaced or added, so that both outcomes are explored.
 MAPPING = st.builds(lambda drop, extra: {**{k: v for k, v in VALID_MAPPING.items() if k not in drop}, **extra},
                     st.sets(st.sampled_from(list(VALID_MAPPING)), max_size=1),
-                    st.dictionaries(st.sampled_from([*CHANNELS, "bogus", "", "T"]), MAP_SPEC, max_size=2))
+                    st.dictionaries(st.sampled_from([*channels(), "bogus", "", "T"]), MAP_SPEC, max_size=2))
 
 
 def plain_csv(delimiter: str) -> Path:
@@ -354,14 +354,14 @@ def test_fuzz_model_file_bytes(pos, blob):
 
 # --------------------------------------------------------------------------- effect specs
 
-EFFECT_TOKEN = st.sampled_from([*LIBRARY, *{p for e in LIBRARY.values() for p in e["params"]},
+EFFECT_TOKEN = st.sampled_from([*registry(), *{p for e in registry().values() for p in e["params"]},
                                 ":", "=", ",", " ", "nan", "inf", "-inf", "1e400", "-1", "0", "0.3", "", "x", "=="])
 EFFECT_TEXT = st.lists(EFFECT_TOKEN, max_size=8).map("".join) | st.text(max_size=20)
 
 
 @settings(FUZZ, max_examples=300)
 @given(st.one_of(EFFECT_TEXT, st.lists(EFFECT_TEXT, max_size=3),
-                 st.lists(st.fixed_dictionaries({"name": st.sampled_from([*LIBRARY, "x"]) | JSON_VALUE,
+                 st.lists(st.fixed_dictionaries({"name": st.sampled_from([*registry(), "x"]) | JSON_VALUE,
                                                  "params": st.dictionaries(EFFECT_TOKEN, JSON_VALUE, max_size=2)}),
                           max_size=2)))
 @example("actuator_lag:tau_s=nan")

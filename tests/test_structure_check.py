@@ -4,8 +4,9 @@ estimates back; a parameter that carries no misfit is not significant, alone or 
 has joined the fit (stepwise)."""
 import json
 
+from alexcore.config import settings
+from alexcore.fitting.structure_check import check_structure
 from alexcore.records.synthetic import simulate_record
-from alexcore.fitting.structure_check import SETTINGS, check_structure
 
 
 def test_the_parameter_that_differs_absorbs_the_misfit(tmp_path):
@@ -14,7 +15,8 @@ def test_the_parameter_that_differs_absorbs_the_misfit(tmp_path):
     by_name = {c["name"]: c for c in check.candidates}
     f0, other = by_name["F0_ctrl"], by_name["damp_canopy_hinge"]
     assert check.candidates[0]["name"] == "F0_ctrl"
-    assert f0["significant"] and f0["likelihood_ratio"] > 10 * SETTINGS["likelihood_ratio_threshold"]
+    threshold = settings("fitting")["structure_check"]["likelihood_ratio_threshold"]
+    assert f0["significant"] and f0["likelihood_ratio"] > 10 * threshold
     assert abs(f0["value"] - 12.0) < 3 * f0["std"], f0
     assert f0["nominal"] == 15.0
     assert not other["significant"], other
@@ -35,9 +37,10 @@ def test_the_parameter_that_differs_absorbs_the_misfit(tmp_path):
 def test_settings_name_known_parameters():
     from alexcore.mechanics.flight import Flight
     known = set(Flight.build().parameters)
-    assert set(SETTINGS["candidates"]) <= known
-    assert set(SETTINGS["nonnegative"]) <= set(SETTINGS["candidates"])
-    assert SETTINGS["max_steps"] >= 1 and SETTINGS["likelihood_ratio_threshold"] > 0
+    cfg = settings("fitting")["structure_check"]
+    assert set(cfg["candidates"]) <= known
+    assert set(cfg["nonnegative"]) <= set(cfg["candidates"])
+    assert cfg["max_steps"] >= 1 and cfg["likelihood_ratio_threshold"] > 0
 
 
 def test_independent_nominal_record_is_recovered_once_the_structure_parameters_are_freed(shared):

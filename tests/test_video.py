@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 import alexcore as ac
-from alexcore.reconstruction.camera import TRIM_X_M
+from alexcore.reconstruction.camera import trim_offset
 from alexcore.cli import main as cli_main
 from alexcore.reconstruction.video import UV_COLUMNS
 from conftest import SHARED
@@ -59,7 +59,7 @@ def camera(record):
 def random_poses(rng, n):
     """Canopy poses around trim: rigging pitch −12°, ±0.3 rad attitude, ±0.5 m offsets."""
     R = np.array([ac.rotation_rpy(*(rng.uniform(-0.3, 0.3, 3) + [0, np.radians(-12), 0])) for _ in range(n)])
-    p = np.array([TRIM_X_M, 0.0, -5.35]) + rng.uniform(-0.5, 0.5, (n, 3))
+    p = np.array([trim_offset()[0], 0.0, -5.35]) + rng.uniform(-0.5, 0.5, (n, 3))
     return R, p
 
 

@@ -25,17 +25,17 @@ def _column_arg(text):
     """CHANNEL=COLUMN[:UNIT]: a ':' always starts the unit (a column whose name holds ':' is mapped
     in a --mapping file)."""
     from ..keys import closest
-    from ..records.record import UNITS, RecordError
+    from ..records.record import RecordError, units
     name, eq, column = text.partition("=")
     if not eq or not name or not column:
         raise RecordError(f"--column {text!r}: expected CHANNEL=COLUMN[:UNIT]")
     head, colon, unit = column.rpartition(":")
     if not colon:
         return name, column
-    if not head or unit not in UNITS:
-        near = closest(unit, UNITS)
+    if not head or unit not in units():
+        near = closest(unit, units())
         raise RecordError(f"--column {text!r}: unknown unit {unit!r}" + (f" (did you mean '{near}'?)" if near else "")
-                          + f"; known: {', '.join(UNITS)} (a column name holding ':' goes in a --mapping file)")
+                          + f"; known: {', '.join(units())} (a column name holding ':' goes in a --mapping file)")
     return name, {"column": head, "unit": unit}
 
 

@@ -18,7 +18,8 @@ def add_parser(sub):
 
 def run(args):
     from ..atomic import atomic_outputs, prepare_output
-    from ..fitting.design import SETTINGS, card_toml, design_card, reference_information
+    from ..config import settings
+    from ..fitting.design import card_toml, design_card, reference_information
     from ..reports.fit import plot_design
     out = prepare_output(args.out)
     png = prepare_output(out.with_suffix(".png"))
@@ -28,17 +29,18 @@ def run(args):
     card, blocks, info = design_card(params, args.duration, channels, name=args.name)
     reference = reference_information(card.duration_s, params, channels)
     ours, theirs = info.relative_std(), reference.relative_std()
-    print(f"{'parameter':<14}{'card ' + SETTINGS['reference_card']:>12}{args.name:>12}{'ratio':>8}   "
+    ref = settings("design")["design"]["reference_card"]
+    print(f"{'parameter':<14}{'card ' + ref:>12}{args.name:>12}{'ratio':>8}   "
           "(predicted Cramer-Rao std / |nominal value|)")
     for n in info.names:
         print(f"{n:<14}{theirs[n]:>12.4g}{ours[n]:>12.4g}{ours[n] / theirs[n]:>8.2f}")
     worst_ref, worst = max(theirs.values()), max(ours.values())
-    print(f"largest relative std: card {SETTINGS['reference_card']} {worst_ref:.4g}, {args.name} {worst:.4g} "
+    print(f"largest relative std: card {ref} {worst_ref:.4g}, {args.name} {worst:.4g} "
           f"(ratio {worst / worst_ref:.2f})")
     header = (f"Designed by `alexcore design --params {args.params} --duration {args.duration:g}`: greedy D-optimal\n"
               f"over the blocks of data/design.toml. Predicted largest relative Cramer-Rao std {worst:.4g}\n"
-              f"(card {SETTINGS['reference_card']}: {worst_ref:.4g}).")
+              f"(card {ref}: {worst_ref:.4g}).")
     with atomic_outputs(out, png) as (card_tmp, png_tmp):
         card_tmp.write_text(card_toml(card, header), encoding="utf-8")
-        plot_design(card, info, reference, SETTINGS["reference_card"], png_tmp)
+        plot_design(card, info, reference, ref, png_tmp)
     print(f"wrote {out} and {png}", file=sys.stderr)

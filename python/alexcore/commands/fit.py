@@ -55,7 +55,8 @@ def run(args):
 def _structure(args, out, params, channels):
     from ..atomic import atomic_outputs
     from ..reports.fit import plot_fit, plot_structure_check
-    from ..fitting.structure_check import SETTINGS, check_structure
+    from ..config import settings
+    from ..fitting.structure_check import check_structure
     candidates = [c for c in args.candidates.split(",") if c] if args.candidates else None
     check = check_structure(args.records, params=params, channels=channels, effects=args.effects,
                             candidates=candidates, n_threads=args.workers)
@@ -68,5 +69,5 @@ def _structure(args, out, params, channels):
         temps[0].write_text(json.dumps(check.final.to_json(), indent=1))
         plot_fit(check.final, temps[1])
         temps[2].write_text(json.dumps(check.to_json(), indent=1))
-        plot_structure_check(check, temps[3], SETTINGS["likelihood_ratio_threshold"])
+        plot_structure_check(check, temps[3], settings("fitting")["structure_check"]["likelihood_ratio_threshold"])
     print(f"wrote fit.json, fit.png, structure.json and structure.png in {out}", file=sys.stderr)

@@ -2,11 +2,11 @@
 
 
 def add_parser(sub):
-    from ..reports.records import FIGURES
+    from ..config import settings
     p = sub.add_parser("plot", help="plot flight records (several overlay, e.g. measured and simulated)")
     p.add_argument("records", nargs="+", metavar="NAME",
                    help="record: stem dir/NAME, NAME.csv, NAME.json or NAME.parquet")
-    p.add_argument("--fig", choices=sorted(FIGURES), default="relative-motion",
+    p.add_argument("--fig", choices=sorted(settings("plots")), default="relative-motion",
                    help="figure to draw (default: relative-motion, the paper's Fig. 7)")
     p.add_argument("--out", help="PNG file to write (default: FIRSTNAME_FIG.png in the current directory)")
     p.set_defaults(func=run)

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..mechanics.effects import LIBRARY, Effect
+from ..mechanics.effects import Effect, registry
 from ..fitting.flight_fit import SENSOR_PARAMETERS, fit_records, simulate_records
 from ..mechanics.flight import Flight
 from . import statistics as st
@@ -95,7 +95,7 @@ def implausible(name, fitted, std) -> list[str]:
     out = []
     for key in CONFIG["candidates"][name]["params"]:
         effect, p = key.split(".", 1)
-        spec = LIBRARY[effect]["params"].get(p, {})
+        spec = registry()[effect]["params"].get(p, {})
         lo, hi = CONFIG["candidates"][name].get("plausible", {}).get(key, spec.get("range", (-np.inf, np.inf)))
         pad = cfg["range_widening"] * (hi - lo) + cfg["range_std"] * min(std.get(key, 0.0), abs(hi - lo))
         v = fitted[key]

@@ -20,8 +20,6 @@ import numpy as np
 from ..records.cards import Card, card_from_dict, load_card
 from ..config import settings
 
-SETTINGS = settings("design")["design"]
-
 
 @dataclass
 class Information:
@@ -36,7 +34,7 @@ class Information:
 
     def log_det(self) -> float:
         m = self.normalised()
-        ridge = SETTINGS["ridge"] * max(np.trace(m), 1e-300) / len(m)
+        ridge = settings("design")["design"]["ridge"] * max(np.trace(m), 1e-300) / len(m)
         sign, value = np.linalg.slogdet(m + ridge * np.eye(len(m)))
         return float(value) if sign > 0 else -math.inf
 
@@ -78,14 +76,14 @@ def card_information(card: Card, params="lateral", channels=None) -> Information
 
 def _card(name: str, duration: float, blocks: list[dict], about: str) -> Card:
     """The card of the chosen blocks, each followed by a recovery, filled up with trim to `duration`."""
-    segments, t = [{"name": "trim", "kind": "trim", "t_start": 0.0, "t_end": SETTINGS["lead_trim_s"]}], \
-        SETTINGS["lead_trim_s"]
+    cfg = settings("design")["design"]
+    segments, t = [{"name": "trim", "kind": "trim", "t_start": 0.0, "t_end": cfg["lead_trim_s"]}], cfg["lead_trim_s"]
     for k, b in enumerate(blocks, 1):
         segments.append({"name": f"{k} {b['kind']}", "kind": b["kind"], "t_start": t, "t_end": t + b["length_s"],
                          **b["params"]})
         t += b["length_s"]
-        segments.append({"name": "recovery", "kind": "trim", "t_start": t, "t_end": t + SETTINGS["recovery_s"]})
-        t += SETTINGS["recovery_s"]
+        segments.append({"name": "recovery", "kind": "trim", "t_start": t, "t_end": t + cfg["recovery_s"]})
+        t += cfg["recovery_s"]
     if t < duration:
         segments.append({"name": "trim", "kind": "trim", "t_start": t, "t_end": duration})
     return card_from_dict({"card": {"name": name, "about": about, "duration_s": float(max(t, duration))},
@@ -96,10 +94,10 @@ def design_card(params="lateral", duration: float = 120.0, channels=None, name: 
                 progress=True) -> tuple[Card, list[dict], Information]:
     """The greedy D-optimal card of `duration` s: (card, chosen blocks, its information)."""
     say = (lambda m: print(m, file=sys.stderr, flush=True)) if progress else (lambda m: None)
-    library = settings("design")["block"]
-    block_time = lambda b: b["length_s"] + SETTINGS["recovery_s"]   # noqa: E731
+    library, cfg = settings("design")["block"], settings("design")["design"]
+    block_time = lambda b: b["length_s"] + cfg["recovery_s"]   # noqa: E731
     chosen: list[dict] = []
-    used = SETTINGS["lead_trim_s"]
+    used = cfg["lead_trim_s"]
     while True:
         fitting = [b for b in library if used + block_time(b) <= duration + 1e-9]
         if not fitting:
@@ -115,7 +113,7 @@ def design_card(params="lateral", duration: float = 120.0, channels=None, name: 
             f"{used:.1f} of {duration:.0f} s)")
     if not chosen:
         raise ValueError(f"--duration {duration:g}: a card this short has no room for any design block after "
-                         f"{SETTINGS['lead_trim_s']:g} s of trim")
+                         f"{cfg['lead_trim_s']:g} s of trim")
     about = "D-optimal (greedy) for " + (params if isinstance(params, str) else ", ".join(params))
     card = _card(name, duration, chosen, about)
     return card, chosen, card_information(card, params, channels)
@@ -123,7 +121,8 @@ def design_card(params="lateral", duration: float = 120.0, channels=None, name: 
 
 def reference_information(duration: float, params="lateral", channels=None) -> Information:
     """The information of the reference card (data/design.toml), cut or extended to `duration`."""
-    return card_information(load_card(SETTINGS["reference_card"]).for_duration(duration), params, channels)
+    return card_information(load_card(settings("design")["design"]["reference_card"]).for_duration(duration), params,
+                            channels)
 
 
 def _value(v) -> str:

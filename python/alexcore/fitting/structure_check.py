@@ -16,8 +16,6 @@ import numpy as np
 from ..config import settings
 from .flight_fit import FlightFit, _records, fit_records
 
-SETTINGS = settings("fitting")["structure_check"]
-
 
 @dataclass
 class StructureCheck:
@@ -34,7 +32,7 @@ class StructureCheck:
     def to_json(self) -> dict:
         final = self.final or self.base
         return {"fitted": self.base.parameters, "cost": float(self.base.result.cost),
-                "likelihood_ratio_threshold": SETTINGS["likelihood_ratio_threshold"],
+                "likelihood_ratio_threshold": settings("fitting")["structure_check"]["likelihood_ratio_threshold"],
                 "selected": self.selected, "steps": self.steps,
                 "final": {n: {"value": e.value, "std": e.std} for n, e in final.result.parameters.items()}}
 
@@ -55,9 +53,9 @@ class StructureCheck:
 
 def _free_each(recs, fitted, base, names, nominal, channels, effects, n_threads, say, step):
     """Each candidate freed beside `fitted`, from the base fit's values: (ranking, fits by name)."""
-    ranking, fits = [], {}
+    ranking, fits, cfg = [], {}, settings("fitting")["structure_check"]
     for k, name in enumerate(names, 1):
-        bounds = {name: (0.0, None)} if name in SETTINGS["nonnegative"] else None   # no negative damping
+        bounds = {name: (0.0, None)} if name in cfg["nonnegative"] else None   # no negative damping
         fit = fit_records(recs, params=fitted + [name], channels=channels, effects=effects, progress=False,
                           start=dict(base.fitted_values), bounds=bounds, n_threads=n_threads)
         ps, bs = fit.result.parameters, base.result.parameters
@@ -65,7 +63,7 @@ def _free_each(recs, fitted, base, names, nominal, channels, effects, n_threads,
         lr = 2.0 * (base.result.cost - fit.result.cost)
         e = ps[name]
         ranking.append({"name": name, "likelihood_ratio": float(lr),
-                        "significant": bool(lr > SETTINGS["likelihood_ratio_threshold"]),
+                        "significant": bool(lr > cfg["likelihood_ratio_threshold"]),
                         "nominal": float(nominal.get(name, math.nan)), "value": e.value, "std": e.std,
                         "shift_rms": float(np.sqrt(np.mean(shift ** 2))),
                         "shift": {n: float(x) for n, x in zip(fitted, shift)},
@@ -85,6 +83,7 @@ def check_structure(records, params="lateral", candidates=None, channels=None, e
     the fitted set and the others are freed again, until none is significant or max_steps."""
     from ..mechanics.flight import Flight
     say = (lambda m: print(m, file=sys.stderr, flush=True)) if progress else (lambda m: None)
+    cfg = settings("fitting")["structure_check"]
     nominal = dict(Flight.build(effects=[]).parameters)
     unknown = [c for c in (candidates or []) if c not in nominal]
     if unknown:
@@ -92,11 +91,11 @@ def check_structure(records, params="lateral", candidates=None, channels=None, e
     recs = _records(records)
     base = fit_records(recs, params=params, channels=channels, effects=effects, progress=False, n_threads=n_threads)
     fitted = list(base.parameters)
-    names = [c for c in (candidates or SETTINGS["candidates"]) if c not in fitted]
+    names = [c for c in (candidates or cfg["candidates"]) if c not in fitted]
     say(f"[structure] base fit of {len(fitted)} parameters: cost {base.result.cost:.6g}")
     check = StructureCheck(base)
     current = base
-    for step in range(1, int(max_steps or SETTINGS["max_steps"]) + 1):
+    for step in range(1, int(max_steps or cfg["max_steps"]) + 1):
         left = [n for n in names if n not in check.selected]
         if not left:
             break

@@ -10,6 +10,7 @@ applies the patches) and the sensor model (alexcore.records.sensors). See docs/e
 from __future__ import annotations
 
 import copy
+import functools
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -19,8 +20,11 @@ from ..config import settings
 SIDES = ("process", "measurement")
 
 
-def _checked(library: dict) -> dict:
-    """The registry, each entry with a known side and a patch exactly when it is a process effect."""
+@functools.lru_cache(maxsize=None)
+def registry() -> dict[str, dict]:
+    """data/effects.toml, read and checked on first use: each entry with a known side and a patch
+    exactly when it is a process effect. Shared: read it, do not change it (effect_library copies)."""
+    library = settings("effects")
     for name, spec in library.items():
         if spec.get("side") not in SIDES:
             raise ValueError(f"data/effects.toml: [{name}] side must be one of {', '.join(SIDES)}")
@@ -28,9 +32,6 @@ def _checked(library: dict) -> dict:
             raise ValueError(f"data/effects.toml: [{name}] a process effect has a patch table, a measurement "
                              f"effect none")
     return library
-
-
-LIBRARY: dict[str, dict] = _checked(settings("effects"))
 
 
 class EffectError(ValueError):
@@ -64,7 +65,7 @@ class Effect:
 
     def __post_init__(self):
         side_of(self.name)
-        specs = LIBRARY[self.name]["params"]
+        specs = registry()[self.name]["params"]
         if not isinstance(self.params or {}, dict):
             raise EffectError(f"effect '{self.name}': params must be a table {{param: value}}, got {self.params!r}")
         given = dict(self.params or {})
@@ -97,7 +98,7 @@ class Effect:
     @property
     def patch(self) -> dict:
         """The model-file patch of a process effect (effects.toml; {} for a measurement effect)."""
-        return LIBRARY[self.name].get("patch", {})
+        return registry()[self.name].get("patch", {})
 
     def to_dict(self) -> dict:
         """The form of the truth files: {"name", "params", "side"}."""
@@ -106,15 +107,15 @@ class Effect:
 
 def side_of(name: str) -> str:
     """The side ("process" or "measurement") of a known effect."""
-    if not isinstance(name, str) or name not in LIBRARY:
-        raise EffectError(f"unknown effect {name!r} (known: {', '.join(LIBRARY)})")
-    return LIBRARY[name]["side"]
+    if not isinstance(name, str) or name not in registry():
+        raise EffectError(f"unknown effect {name!r} (known: {', '.join(registry())})")
+    return registry()[name]["side"]
 
 
 def effect_library() -> dict[str, dict]:
     """The registry: effect id -> {side, model, params: {name: {default, unit, range, valid, about}}
     and, for a process effect, patch} (a copy)."""
-    return copy.deepcopy(LIBRARY)
+    return copy.deepcopy(registry())
 
 
 def parse_effect(text: str) -> Effect:

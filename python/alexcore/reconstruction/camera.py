@@ -22,9 +22,11 @@ import numpy as np
 from .._core import ModelError
 from ..config import settings
 
-VIDEO_CONFIG = settings("video")
-TRIM_X_M = VIDEO_CONFIG["relative_motion"]["trim_x_m"]
-TRIM_Y_M = VIDEO_CONFIG["relative_motion"]["trim_y_m"]
+
+def trim_offset() -> tuple[float, float]:
+    """(x, y) [m] of p_rel at nominal trim, which xm and ym are counted from (data/video.toml)."""
+    trim = settings("video")["relative_motion"]
+    return trim["trim_x_m"], trim["trim_y_m"]
 
 
 def rotation_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
@@ -199,7 +201,8 @@ def _cross(a, b):
 def relative_motion(R_rel: np.ndarray, p_rel: np.ndarray):
     """(xm, ym, psi_rel) of the canopy pose(s) (..., 3, 3), (..., 3) in capsule axes."""
     R_rel, p_rel = np.asarray(R_rel, dtype=float), np.asarray(p_rel, dtype=float)
-    return (p_rel[..., 0] - TRIM_X_M, p_rel[..., 1] - TRIM_Y_M,
+    x0, y0 = trim_offset()
+    return (p_rel[..., 0] - x0, p_rel[..., 1] - y0,
             np.arctan2(R_rel[..., 1, 0], R_rel[..., 0, 0]))
 
 

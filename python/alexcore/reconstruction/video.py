@@ -15,7 +15,8 @@ import numpy as np
 import pandas as pd
 
 from .._core import ModelError
-from .camera import VIDEO_CONFIG, Camera, markers_from_record_meta, relative_motion
+from ..config import settings
+from .camera import Camera, markers_from_record_meta, relative_motion
 
 # Per-frame quality flags.
 TRACKED = 0     # four markers measured, gated and consistent with one canopy pose
@@ -52,7 +53,7 @@ class ColorBlobDetector:
     @classmethod
     def from_config(cls, **overrides) -> "ColorBlobDetector":
         """The detector configured by data/video.toml [detector], with overrides."""
-        return cls(**{**VIDEO_CONFIG["detector"], **overrides})
+        return cls(**{**settings("video")["detector"], **overrides})
 
     def __call__(self, frame: np.ndarray, prediction: np.ndarray | None) -> np.ndarray:
         uv = np.full((4, 2), np.nan)
@@ -152,7 +153,7 @@ def track(video_path, record_meta: dict, detector: Detector | None = None,
     camera = Camera.from_record_meta(record_meta)
     markers = markers_from_record_meta(record_meta)
     detector = detector or ColorBlobDetector.from_config()
-    cfg = VIDEO_CONFIG["tracker"]
+    cfg = settings("video")["tracker"]
     state = _Track(cfg["gate_px"], cfg["gate_growth_px"], cfg["max_coast_frames"])
     trusted = _trust_test(cfg["max_reprojection_px"], cfg["max_abs_psi_rel_rad"])
 

@@ -19,14 +19,17 @@ from ..keys import check_keys, check_table, read_toml
 from .record import Record, RecordError
 
 CARD_DIR = DATA_DIR / "cards"
-KINDS: dict[str, dict] = settings("card_kinds")["kind"]
-LIMITS: dict[str, float] = settings("card_kinds")["limits"]
 SIDES = ("left", "right")
 _SEGMENT_KEYS = ("name", "kind", "t_start", "t_end")
 
 
 class CardError(ValueError):
     """A maneuver card that cannot be used; the message names the file and the segment."""
+
+
+def limits() -> dict[str, float]:
+    """Full stroke, actuator slew limit and command step of every card (data/card_kinds.toml [limits])."""
+    return settings("card_kinds")["limits"]
 
 
 @dataclass(frozen=True)
@@ -110,8 +113,8 @@ class Card:
     name: str
     duration_s: float
     segments: tuple[Segment, ...]
-    rate_limit_m_per_s: float = LIMITS["rate_limit_m_per_s"]
-    step_s: float = LIMITS["step_s"]
+    rate_limit_m_per_s: float
+    step_s: float
     about: str = ""
     source: str = "<card>"
 
@@ -203,10 +206,10 @@ def _segment(raw: dict, k: int, source: str) -> Segment:
     where = f"{source}: segment[{k}] '{raw.get('name', '?')}'"
     if not isinstance(raw.get("name", ""), str):
         raise CardError(f"{where}: 'name' must be a string, got {raw['name']!r}")
-    kind = raw.get("kind")
-    if not isinstance(kind, str) or kind not in KINDS:
-        raise CardError(f"{where}: unknown kind {kind!r} (known: {', '.join(KINDS)})")
-    specs = {key: s for key, s in KINDS[kind].items() if isinstance(s, dict)}
+    kind, kinds = raw.get("kind"), settings("card_kinds")["kind"]
+    if not isinstance(kind, str) or kind not in kinds:
+        raise CardError(f"{where}: unknown kind {kind!r} (known: {', '.join(kinds)})")
+    specs = {key: s for key, s in kinds[kind].items() if isinstance(s, dict)}
     check_keys(raw, [*_SEGMENT_KEYS, *specs], f"{where} (kind '{kind}')", CardError)
     for key in _SEGMENT_KEYS[2:]:
         v = raw.get(key)
@@ -215,7 +218,7 @@ def _segment(raw: dict, k: int, source: str) -> Segment:
     if not raw["t_start"] < raw["t_end"]:
         raise CardError(f"{where}: t_end = {raw['t_end']!r} is not after t_start = {raw['t_start']!r}")
     params = {key: _parameter(kind, s, raw, key, where) for key, s in specs.items()}
-    stroke_max = LIMITS["stroke_max_m"]
+    stroke_max = limits()["stroke_max_m"]
     peak = params.get("amplitude_m", 0.0) + params.get("offset_m", 0.0)
     if peak > stroke_max:
         raise CardError(f"{where}: the stroke reaches {peak:g} m, beyond the full stroke {stroke_max:g} m")
@@ -255,8 +258,8 @@ def card_from_dict(raw: dict, source: str = "<card>") -> Card:
         raise CardError(f"{source}: segments span [{segments[0].t_start:g}, {segments[-1].t_end:g}] s, "
                         f"outside the card's [0, {duration:g}] s")
     return Card(str(head.get("name", Path(source).stem)), float(duration), segments,
-                float(head.get("rate_limit_m_per_s", LIMITS["rate_limit_m_per_s"])),
-                float(head.get("step_s", LIMITS["step_s"])), str(head.get("about", "")), source)
+                float(head.get("rate_limit_m_per_s", limits()["rate_limit_m_per_s"])),
+                float(head.get("step_s", limits()["step_s"])), str(head.get("about", "")), source)
 
 
 def card_names() -> list[str]:

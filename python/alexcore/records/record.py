@@ -25,12 +25,17 @@ from ..atomic import atomic_outputs
 from ..config import settings
 from ..keys import check_keys, check_name, closest, read_toml
 
-CONFIG = settings("records")
-FORMAT = CONFIG["format"]
-REQUIRED = tuple(CONFIG["required"])
-CHANNELS: dict[str, dict] = CONFIG["channels"]
-UNITS: dict[str, dict] = CONFIG["units"]
-VIDEO = CONFIG["video"]
+
+def channels() -> dict[str, dict]:
+    """The channels a record may hold: dimension, bounds (data/records.toml, read on first use)."""
+    return settings("records")["channels"]
+
+
+def units() -> dict[str, dict]:
+    """The units a mapped CSV may name: dimension, factor to SI (data/records.toml)."""
+    return settings("records")["units"]
+
+
 PARQUET_KEY = b"alex-flight-record"
 
 
@@ -223,7 +228,7 @@ def _known_as_float(data: pd.DataFrame, where: Where) -> pd.DataFrame:
     if dup:
         raise RecordError(f"{where.data_file}: column(s) {', '.join(map(repr, dup))} appear more than once")
     for c in data.columns:
-        if c in CHANNELS and data[c].dtype != np.float64:
+        if c in channels() and data[c].dtype != np.float64:
             try:
                 data[c] = data[c].astype(np.float64)
             except (TypeError, ValueError):
@@ -258,14 +263,14 @@ def validate_record(record: Record) -> None:
 
 
 def _validate_header(meta: dict, w: Where) -> float:
-    fmt = meta.get("format")
+    fmt, known = meta.get("format"), settings("records")["format"]
     if fmt is None:
-        raise RecordError(f"{w.field('format')}: missing (expected '{FORMAT}')")
-    if fmt != FORMAT:
-        family = FORMAT.split("/")[0] + "/"
+        raise RecordError(f"{w.field('format')}: missing (expected '{known}')")
+    if fmt != known:
+        family = known.split("/")[0] + "/"
         known_family = isinstance(fmt, str) and fmt.startswith(family)
         what = "unknown format version" if known_family else "not a flight record format"
-        raise RecordError(f"{w.field('format')}: {what} {fmt!r} (this reader knows '{FORMAT}')")
+        raise RecordError(f"{w.field('format')}: {what} {fmt!r} (this reader knows '{known}')")
     rate = meta.get("rate_hz")
     if not _number(rate) or rate <= 0:
         raise RecordError(f"{w.field('rate_hz')}: must be a positive number (the row rate in Hz), got {rate!r}")
@@ -273,7 +278,7 @@ def _validate_header(meta: dict, w: Where) -> float:
 
 
 def _validate_columns(data: pd.DataFrame, w: Where) -> None:
-    missing = [c for c in REQUIRED if c not in data.columns]
+    missing = [c for c in settings("records")["required"] if c not in data.columns]
     if missing:
         header = "line 1" if w.lines is not None else "columns"
         raise RecordError(f"{w.data_file}: {header}: missing required column(s) {', '.join(map(repr, missing))} "
@@ -295,20 +300,20 @@ def _validate_time(t: np.ndarray, rate: float, w: Where) -> None:
     if (i := _first(dt <= 0)) is not None:
         raise RecordError(f"{w.at(i + 1, 't')}: time does not increase (t = {float(t[i + 1])!r} after {float(t[i])!r})")
     step = 1.0 / rate
-    tol = CONFIG["time_step_tolerance"]
+    tol = settings("records")["time_step_tolerance"]
     if (i := _first(np.abs(dt / step - 1.0) > tol)) is not None:
         raise RecordError(f"{w.at(i + 1, 't')}: non-uniform time: step {float(dt[i])!r} s after t = {float(t[i])!r}, "
                           f"but rate_hz = {rate:g} gives {step:g} s (tolerance {tol:g} of a step)")
     drift = (t - t[0]) / step - np.arange(len(t))
-    if (i := _first(np.abs(drift) > CONFIG["time_drift_tolerance"])) is not None:
+    if (i := _first(np.abs(drift) > settings("records")["time_drift_tolerance"])) is not None:
         raise RecordError(f"{w.at(i, 't')}: time {float(t[i])!r} is {drift[i]:+.3g} steps away from t0 + i/rate_hz: "
                           f"the samples are not at rate_hz = {rate:g}")
 
 
 def _validate_values(data: pd.DataFrame, w: Where) -> None:
-    tol = CONFIG["bound_tolerance"]
+    tol = settings("records")["bound_tolerance"]
     for c in data.columns:
-        spec = CHANNELS.get(c)
+        spec = channels().get(c)
         if spec is None or c == "t":
             continue   # extra columns are the user's business
         x = data[c].to_numpy()
@@ -324,11 +329,12 @@ def _validate_values(data: pd.DataFrame, w: Where) -> None:
 
 def _validate_meta(record: Record, rate: float, t: np.ndarray, w: Where) -> None:
     meta, data = record.meta, record.data
+    fmt, meta_keys = settings("records")["format"], settings("records")["meta_keys"]
     # Other keys are kept (tools add their own), but one close to a known key is likely a typo.
     for key in meta:
-        near = None if key in CONFIG["meta_keys"] else closest(key, CONFIG["meta_keys"])
+        near = None if key in meta_keys else closest(key, meta_keys)
         if near:
-            warnings.warn(f"{w.field(key)}: not a key of {FORMAT}; did you mean '{near}'? (kept, but not read)",
+            warnings.warn(f"{w.field(key)}: not a key of {fmt}; did you mean '{near}'? (kept, but not read)",
                           RecordWarning, stacklevel=2)
     for key in ("flight", "vehicle", "notes"):
         if key in meta and not isinstance(meta[key], str):
@@ -338,7 +344,7 @@ def _validate_meta(record: Record, rate: float, t: np.ndarray, w: Where) -> None
     for c, s in noise.items():
         if not _number(s) or s < 0:
             raise RecordError(f"{w.field('noise_std.' + c)}: must be a number >= 0, got {s!r}")
-    video = [c for c in VIDEO["pixel_channels"] if c in data.columns]
+    video = [c for c in settings("records")["video"]["pixel_channels"] if c in data.columns]
     if video and "camera" not in meta:
         raise RecordError(f"{w.field('camera')}: missing, but the record has marker pixel columns {', '.join(video)}")
     if "camera" in meta:
@@ -383,12 +389,13 @@ def _validate_channel_rates(meta: dict, data: pd.DataFrame, rate: float, w: Wher
 def _validate_camera(cam, w: Where) -> None:
     if not isinstance(cam, dict):
         raise RecordError(f"{w.field('camera')}: must be a JSON object, got {cam!r}")
-    for key in VIDEO["camera_keys"]:
+    video = settings("records")["video"]
+    for key in video["camera_keys"]:
         if key not in cam:
             raise RecordError(f"{w.field('camera.' + key)}: missing")
-    if cam["model"] not in VIDEO["camera_models"]:
+    if cam["model"] not in video["camera_models"]:
         raise RecordError(f"{w.field('camera.model')}: unknown camera model {cam['model']!r} "
-                          f"(known: {', '.join(VIDEO['camera_models'])})")
+                          f"(known: {', '.join(video['camera_models'])})")
     for key in ("width", "height"):
         if not (isinstance(cam[key], int) and not isinstance(cam[key], bool) and cam[key] > 0):
             raise RecordError(f"{w.field('camera.' + key)}: must be a positive integer (px), got {cam[key]!r}")
@@ -542,7 +549,7 @@ def read_record(stem_or_path) -> Record:
     meta = read_json(json_path)
     header, columns, lines = _read_table(csv_path)
     where = Where(str(csv_path), str(json_path), lines)
-    data = pd.DataFrame({h: _parse_column(col, h, where, h in CHANNELS) for h, col in zip(header, columns)},
+    data = pd.DataFrame({h: _parse_column(col, h, where, h in channels()) for h, col in zip(header, columns)},
                         columns=header)
     return Record(data, meta, csv_path, where)
 
@@ -635,14 +642,14 @@ def parse_mapping(mapping: dict, label: str = "<mapping>") -> dict[str, tuple[st
         unit = spec.get("unit")
         factor = 1.0
         if unit is not None:
-            if unit not in UNITS:
+            if unit not in units():
                 raise RecordError(f"{label}: field 'columns.{name}.unit': unknown unit {unit!r} "
-                                  f"(known: {', '.join(UNITS)})")
-            want = CHANNELS.get(name, {}).get("dimension")
-            if want and UNITS[unit]["dimension"] != want:
+                                  f"(known: {', '.join(units())})")
+            want = channels().get(name, {}).get("dimension")
+            if want and units()[unit]["dimension"] != want:
                 raise RecordError(f"{label}: field 'columns.{name}.unit': {unit!r} is a unit of "
-                                  f"{UNITS[unit]['dimension']}, but '{name}' needs a unit of {want}")
-            factor = float(UNITS[unit]["factor"])
+                                  f"{units()[unit]['dimension']}, but '{name}' needs a unit of {want}")
+            factor = float(units()[unit]["factor"])
         out[name] = (spec["column"], factor)
     return out
 
@@ -710,7 +717,7 @@ def read_csv_mapped(path, mapping: dict, rate_hz: float | None = None, meta: dic
         data["t"] = t - offset
     else:
         offset = 0.0   # validation reports the bad time
-    full = {"format": FORMAT, "flight": path.stem}
+    full = {"format": settings("records")["format"], "flight": path.stem}
     full.update(meta or {})
     if rate_hz is None:
         rate_hz = full.get("rate_hz") or _infer_rate(data["t"], where)

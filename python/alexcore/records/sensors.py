@@ -18,7 +18,7 @@ import pandas as pd
 from .. import _core
 from .._core import ModelError
 from ..config import settings
-from ..reconstruction.camera import TRIM_X_M, TRIM_Y_M, Camera, markers_from_record_meta, rotation_rpy
+from ..reconstruction.camera import Camera, markers_from_record_meta, rotation_rpy, trim_offset
 from ..mechanics.effects import EffectError, measurement_effects
 from ..mechanics.model import ModelDescription, _Resolver
 
@@ -87,7 +87,7 @@ def sensor_config(desc, record_meta: dict, effects=(), gps_origin=(0.0, 0.0, 0.0
         cfg.gyro_bias = np.array([e["gyro_x"], e["gyro_y"], e["gyro_z"]])
         cfg.accel_bias = np.array([e["accel_x"], e["accel_y"], e["accel_z"]])
     cfg.camera, cfg.camera_true = calibrated, true
-    cfg.xm_ref, cfg.ym_ref = TRIM_X_M, TRIM_Y_M
+    cfg.xm_ref, cfg.ym_ref = trim_offset()
     cfg.gps_origin = np.asarray(gps_origin, float)
     _core.check_sensor_config(tree.model, cfg)
     return cfg

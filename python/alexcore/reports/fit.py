@@ -6,13 +6,13 @@ from __future__ import annotations
 import numpy as np
 
 from ..config import settings
-from ..records.record import CHANNELS
 from .figures import figure, save_png
 
 
 def _display(channel: str) -> tuple[str, float]:
     """The channel's label with its unit, and the factor from SI (data/records.toml [display])."""
-    shown = settings("records")["display"].get(CHANNELS.get(channel, {}).get("dimension"))
+    records = settings("records")
+    shown = records["display"].get(records["channels"].get(channel, {}).get("dimension"))
     return (f"{channel} [{shown['unit']}]", shown.get("scale", 1.0)) if shown else (channel, 1.0)
 
 

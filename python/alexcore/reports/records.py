@@ -17,7 +17,6 @@ from .figures import figure, save_png
 if TYPE_CHECKING:
     from ..records.record import Record
 
-FIGURES: dict[str, dict] = settings("plots")
 LINESTYLES = ["-", "--", ":", "-."]
 
 
@@ -43,14 +42,15 @@ def _shade_maneuvers(axes, record: Record) -> None:
 
 def plot_record_figure(records, fig_key: str, path) -> Path:
     """Draw figure ``fig_key`` of data/plots.toml for one record or a list of them into PNG ``path``."""
-    # Here, not at the top: the command line lists the figures without loading pandas.
+    # Here, not at the top: importing this module loads neither pandas nor matplotlib.
     from ..records.record import Record, RecordError
     records = [records] if isinstance(records, Record) else list(records)
     if not records:
         raise RecordError("plot: no records given")
-    if fig_key not in FIGURES:
-        raise RecordError(f"plot: unknown figure '{fig_key}' (known: {', '.join(FIGURES)})")
-    spec = FIGURES[fig_key]
+    figures = settings("plots")
+    if fig_key not in figures:
+        raise RecordError(f"plot: unknown figure '{fig_key}' (known: {', '.join(figures)})")
+    spec = figures[fig_key]
     panels = [p for p in spec["panels"] if any(c in r.data.columns for r in records for c in p["channels"])]
     if not panels:
         wanted = sorted({c for p in spec["panels"] for c in p["channels"]})
