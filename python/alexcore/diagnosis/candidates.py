@@ -9,8 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..mechanics.effects import Effect, registry
 from ..fitting.flight_fit import SENSOR_PARAMETERS, fit_records, simulate_records
+from ..mechanics.effects import Effect, registry
 from ..mechanics.flight import Flight
 from . import statistics as st
 from .settings import ALL_EFFECTS, CONFIG

@@ -18,10 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..mechanics.effects import side_of
 from ..fitting.flight_fit import _records, fit_records, simulate_records
-from ..mechanics.flight import Flight
 from ..interrupts import ignore_sigint
+from ..mechanics.effects import side_of
+from ..mechanics.flight import Flight
 from ..parallel import require_dask, worker_processes
 from ..records.record import check_distinct
 from . import candidates as cd

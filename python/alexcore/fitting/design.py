@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..records.cards import Card, card_from_dict, load_card
 from ..config import settings
+from ..records.cards import Card, card_from_dict, load_card
 
 
 @dataclass

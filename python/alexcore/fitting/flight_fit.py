@@ -14,12 +14,12 @@ import numpy as np
 from .. import _core
 from ..config import settings
 from ..mechanics.effects import parse_effects
-from .estimation import FitResult, _result, set_record_layout
 from ..mechanics.flight import Flight
-from ..records.synthetic import initial_heading
 from ..parallel import available_cores
 from ..records.record import Record, RecordError, check_distinct, read_record, require_channels
 from ..records.sensors import SENSOR_CHANNELS, meta_for_channels, sensor_config
+from ..records.synthetic import initial_heading
+from .estimation import FitResult, _result, set_record_layout
 
 
 

@@ -24,10 +24,10 @@ import numpy as np
 import pandas as pd
 
 from ..atomic import atomic_outputs
-from ..records.cards import load_card
 from ..config import settings
 from ..interrupts import ignore_sigint
 from ..parallel import worker_processes
+from ..records.cards import load_card
 
 STUDIES = ("switches", "doubling", "rigid")
 NOMINAL = "nominal"

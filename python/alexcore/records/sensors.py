@@ -18,9 +18,9 @@ import pandas as pd
 from .. import _core
 from .._core import ModelError
 from ..config import settings
-from ..reconstruction.camera import Camera, markers_from_record_meta, rotation_rpy, trim_offset
 from ..mechanics.effects import EffectError, measurement_effects
 from ..mechanics.model import ModelDescription, _Resolver
+from ..reconstruction.camera import Camera, markers_from_record_meta, rotation_rpy, trim_offset
 
 SENSOR_CHANNELS: tuple[str, ...] = tuple(_core.sensor_channel_names())
 _WRAPPED = ("phi", "psi", "psi_rel")   # angles in (-pi, pi]

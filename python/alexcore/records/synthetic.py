@@ -14,8 +14,8 @@ import time
 import numpy as np
 
 from ..config import settings
-from .cards import Card, inputs_from_record, load_card
 from ..mechanics.effects import Effect, parse_effects
+from .cards import Card, inputs_from_record, load_card
 from .record import Record, RecordError
 
 # What a flight by --inputs takes over from the record it flies (the rest comes from the sensor model).
