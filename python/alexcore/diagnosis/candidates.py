@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..effects import LIBRARY, Effect
-from ..fitting import SENSOR_PARAMETERS, fit_records, simulate_records
-from ..flight import Flight
+from ..fitting.flight_fit import SENSOR_PARAMETERS, fit_records, simulate_records
+from ..mechanics.effects import Effect, registry
+from ..mechanics.flight import Flight
 from . import statistics as st
 from .settings import ALL_EFFECTS, CONFIG
 from .turbulence import GustFilter, judge_turbulence
@@ -99,7 +99,7 @@ def implausible(name, fitted, std) -> list[str]:
     out = []
     for key in CONFIG["candidates"][name]["params"]:
         effect, p = key.split(".", 1)
-        spec = LIBRARY[effect]["params"].get(p, {})
+        spec = registry()[effect]["params"].get(p, {})
         lo, hi = CONFIG["candidates"][name].get("plausible", {}).get(key, spec.get("range", (-np.inf, np.inf)))
         pad = cfg["range_widening"] * (hi - lo) + cfg["range_std"] * min(std.get(key, 0.0), abs(hi - lo))
         v = fitted[key]

@@ -11,17 +11,16 @@ choices: docs/sensors.md; defaults: data/sensors.toml.
 from __future__ import annotations
 
 import copy
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from . import _core
-from ._core import ModelError
-from .config import settings
-from .camera import TRIM_X_M, TRIM_Y_M, Camera, markers_from_record_meta, rotation_rpy
-from .effects import EffectError, measurement_effects
-from .model import ModelDescription, _Resolver
+from .. import _core
+from .._core import ModelError
+from ..config import settings
+from ..mechanics.effects import EffectError, measurement_effects
+from ..mechanics.model import ModelDescription, _Resolver
+from ..reconstruction.camera import Camera, markers_from_record_meta, rotation_rpy, trim_offset
 
 SENSOR_CHANNELS: tuple[str, ...] = tuple(_core.sensor_channel_names())
 _WRAPPED = ("phi", "psi", "psi_rel")   # angles in (-pi, pi]
@@ -88,7 +87,7 @@ def sensor_config(desc, record_meta: dict, effects=(), gps_origin=(0.0, 0.0, 0.0
         cfg.gyro_bias = np.array([e["gyro_x"], e["gyro_y"], e["gyro_z"]])
         cfg.accel_bias = np.array([e["accel_x"], e["accel_y"], e["accel_z"]])
     cfg.camera, cfg.camera_true = calibrated, true
-    cfg.xm_ref, cfg.ym_ref = TRIM_X_M, TRIM_Y_M
+    cfg.xm_ref, cfg.ym_ref = trim_offset()
     cfg.gps_origin = np.asarray(gps_origin, float)
     _core.check_sensor_config(tree.model, cfg)
     return cfg
@@ -170,31 +169,3 @@ def dryden_psd(f_hz, sigma: float, length_m: float, airspeed_ms: float, lateral:
     x = (T * w) ** 2
     phi = sigma**2 * T / np.pi * ((1 + 3 * x) / (1 + x) ** 2 if lateral else 2 / (1 + x))
     return 2 * np.pi * phi
-
-
-def plot_turbulence_spectra(path, w20_ms: float = 7.7, altitude_m: float = 900.0, airspeed_ms: float = 10.7,
-                            dt: float = 0.1, duration: float = 2.0e5, seed: int = 0) -> Path:
-    """PNG: Welch PSD of a long turbulence_series realisation against the Dryden spectra, per component."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-    from scipy import signal
-
-    from .atomic import atomic_outputs
-    g = _core.turbulence_series(w20_ms, altitude_m, airspeed_ms, dt, duration, int(seed))
-    s = _core.dryden_scales(w20_ms, altitude_m)
-    fig = Figure(figsize=(10, 3.6), layout="constrained")
-    FigureCanvasAgg(fig)
-    for j, name in enumerate("uvw"):
-        ax = fig.add_subplot(1, 3, j + 1)
-        f, S = signal.welch(g[:, j], fs=1 / dt, nperseg=2**14)
-        f, S = f[1:], S[1:]
-        ax.loglog(f, S, lw=0.8, label=f"realisation (std {g[:, j].std():.3f} m/s)")
-        ax.loglog(f, dryden_psd(f, s["sigma"][j], s["length"][j], airspeed_ms, j > 0), "k--", label=(
-            f"Dryden: σ {s['sigma'][j]:.3f} m/s, L {s['length'][j]:.0f} m"))
-        ax.set(title=f"gust {name}", xlabel="f [Hz]", ylabel="PSD [(m/s)²/Hz]")
-        ax.legend(fontsize=7)
-    fig.suptitle(f"Dryden turbulence, W20 {w20_ms:g} m/s, h {altitude_m:g} m, V {airspeed_ms:g} m/s, seed {seed}")
-    path = Path(path)
-    with atomic_outputs(path) as (tmp,):
-        fig.savefig(tmp, format="png", dpi=110)
-    return path
