@@ -105,11 +105,16 @@ def test_verdict_names_the_true_effects_and_nothing_else(name, no_truth):
         assert report["baseline"]["holdout_cost"] < 1.5   # a well-modelled flight: the noise level
 
 
+RIVALS = {"actuator_lag": ("control_line_friction",)}   # candidates beyond CANDIDATES for a withheld effect
+
+
 @pytest.mark.parametrize("name", ["steady_wind", "actuator_lag", "relative_motion_drag"])
 def test_a_withheld_effect_is_unexplained_not_another_name(name, no_truth):
     """relative_motion_drag is never a candidate here: its misfit, a function of the twist, must
-    not be taken for gusts (the motion part of the input-driven share)."""
-    report = diagnosed(name, tuple(c for c in CANDIDATES if c != name))
+    not be taken for gusts (the motion part of the input-driven share). With the lag withheld,
+    control-line friction takes up part of its misfit and leaves the rest in the same channels:
+    not named either (the claimed channels' remaining gap)."""
+    report = diagnosed(name, tuple(c for c in CANDIDATES if c != name) + RIVALS.get(name, ()))
     v = report["verdict"]
     assert v["effects"] == [] and v["effect"] is None
     assert v["unexplained"] and v["remaining_gap"]["ratio_lower"] > 1.0

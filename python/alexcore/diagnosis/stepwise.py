@@ -92,6 +92,13 @@ def _explained(before: cd.Model, final: cd.Model, claimed, channels) -> float:
     return float(1.0 - _excess(final, idx) / b) if b > 0 else 0.0
 
 
+def _leaves_a_gap(model: cd.Model, claimed, blks, channels, rng) -> bool:
+    """Does a significant gap remain in the claimed channels of the model?"""
+    idx = [channels.index(c) for c in claimed]
+    return bool(idx) and st.remaining_gap(blks, [z[:, idx] for z in model.z], [f[idx] for f in model.floors],
+                                          rng)["significant"]
+
+
 def _validate(steps, models, channels) -> int:
     """How many of the selected effects stand: each must remove at least min_explained of the
     excess in its claimed channels in the final model (turbulence is judged by its consistency)."""
@@ -230,6 +237,18 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
             stand, reason = k, ("a measurement-side effect, named only when no gap remains: a model error "
                                 "elsewhere can look like it in the sensors it acts on")
             gap = st.remaining_gap(blks, models[stand].z, models[stand].floors, rng)
+    while gap["significant"] and "turbulence" not in models[stand].effects:
+        # A gap remains: an effect still named must leave no gap in the channels it claimed (its
+        # residuals there consistent with noise); one that leaves the gap where it acts explains
+        # only part of a misfit it does not cause. (With turbulence the filter's innovations are
+        # not at the noise floor anyway, so the test would not tell.)
+        k = next((k for k in range(stand) if _leaves_a_gap(models[stand], steps[k]["claimed_channels"], blks, channels, rng)),
+                 None)
+        if k is None:
+            break
+        stand, reason = k, (f"a gap remains in the channels it claims ({', '.join(steps[k]['claimed_channels'])}): "
+                            "it explains only part of a misfit it does not cause")
+        gap = st.remaining_gap(blks, models[stand].z, models[stand].floors, rng)
     final = models[stand]
     for step in steps[stand:]:
         step["rejected"] = reason if step is steps[stand] else "after a rejected step"
