@@ -1,8 +1,9 @@
 """The sensor model in Python, for the tests and the benchmark: the same
 definitions as cpp/src/sensors.cpp (docs/sensors.md), written independently on
-alexcore's kinematics bindings, numpy and the OpenCV camera model of
-alexcore.reconstruction.camera (IPPE + Levenberg-Marquardt PnP, when the true camera is not
-the calibrated one; else the true relative pose, as the definition says)."""
+alexcore's kinematics bindings, numpy and OpenCV: its projection (projectPoints) and the PnP
+of alexcore.reconstruction.camera (IPPE + Levenberg-Marquardt, when the true camera is not the
+calibrated one; else the true relative pose, as the definition says)."""
+import cv2
 import numpy as np
 
 import alexcore as ac
@@ -16,6 +17,14 @@ def euler_321(R):
 def python_camera(cam: ac.CameraModel) -> Camera:
     return Camera(fx=cam.fx, fy=cam.fy, cx=cam.cx, cy=cam.cy, k1=cam.k1, k2=cam.k2, width=cam.width,
                   height=cam.height, R_mount=np.array(cam.R), c_mount=np.array(cam.position))
+
+
+def opencv_pixels(cam: Camera, points) -> np.ndarray:
+    """Pixels (N, 2) of points (N, 3) in capsule axes by OpenCV's projection; NaN behind the camera."""
+    X = (np.asarray(points, float) - cam.c_mount) @ cam.R_mount
+    uv = cv2.projectPoints(X, np.zeros(3), np.zeros(3), cam.K, cam.dist_coeffs)[0].reshape(-1, 2)
+    uv[X[:, 2] <= 0] = np.nan
+    return uv
 
 
 def measure_trajectory(model, cfg, Q, V, A):
@@ -39,7 +48,7 @@ def measure_trajectory(model, cfg, Q, V, A):
         R_can, _ = data.oMi[cfg.canopy]
         R_rel = R_cap.T @ R_can @ cfg.canopy_axes
         p_rel = R_cap.T @ (ac.point_position(data, cfg.canopy, cfg.canopy_cg) - p_cap)
-        uv = true.project(p_rel + markers @ R_rel.T)
+        uv = opencv_pixels(true, p_rel + markers @ R_rel.T)
         y[18:26] = uv.ravel()
         if not cfg.camera == cfg.camera_true:   # what a tracker derives from the pixels
             fix = cal.canopy_pose_from_pixels(uv, markers)

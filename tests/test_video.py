@@ -81,8 +81,8 @@ def test_lens_distortion_round_trip(camera, rng):
     cam = dataclasses.replace(camera[0], k1=-0.2, k2=0.04)
     uv = rng.uniform([0, 0], [640, 480], (200, 2))
     xy = cam.normalised(uv)
-    back = cam.distort(xy) * [cam.fx, cam.fy] + [cam.cx, cam.cy]
-    assert np.abs(back - uv).max() < 1e-9
+    rays = np.column_stack([xy, np.ones(len(xy))]) @ cam.R_mount.T    # viewing rays in capsule axes
+    assert np.abs(cam.project(cam.c_mount + rays) - uv).max() < 1e-9
     ref = cv2.undistortPoints(uv.reshape(-1, 1, 2), cam.K, cam.dist_coeffs, None, np.eye(3), np.eye(3),
                               (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-14))
     assert np.abs(ref.reshape(-1, 2) - xy).max() < 1e-8

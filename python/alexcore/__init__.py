@@ -46,7 +46,7 @@ _LAZY = {
     "records.record": ["Maneuver", "Record", "RecordError", "load_mapping", "read_csv_mapped", "read_record",
                        "record_files", "require_channels", "validate_record", "write_record"],
     "records.cards": ["Card", "CardError", "card_names", "inputs_from_record", "load_card"],
-    "records.sensors": ["SENSOR_CHANNELS", "camera_model", "dryden_psd", "measure_trajectory",
+    "records.sensors": ["SENSOR_CHANNELS", "dryden_psd", "measure_trajectory",
                         "record_meta_template", "sensor_config", "sensor_table", "turbulence_series", "video_dropouts"],
     "records.synthetic": ["simulate_record", "write_simulation"],
     # Mechanics: the effect library and the section-10 studies (docs/effects.md, docs/studies.md).

@@ -15,10 +15,12 @@ are written out in docs/video.md for the C++ sensor model.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
 
+from .. import _core
 from .._core import ModelError
 from ..config import settings
 
@@ -90,11 +92,15 @@ class Camera:
         """OpenCV's (k1, k2, p1, p2): the same radial model, no tangential terms."""
         return np.array([self.k1, self.k2, 0.0, 0.0])
 
-    def distort(self, xy: np.ndarray) -> np.ndarray:
-        """Normalised image coordinates (..., 2) -> distorted normalised coordinates."""
-        xy = np.asarray(xy, dtype=float)
-        r2 = np.sum(xy * xy, axis=-1, keepdims=True)
-        return xy * (1.0 + self.k1 * r2 + self.k2 * r2 * r2)
+    @cached_property
+    def core(self) -> _core.CameraModel:
+        """The C++ camera (cpp/src/camera_model.cpp), the one projection of alexcore."""
+        c = _core.CameraModel()
+        for k in ("width", "height", "fx", "fy", "cx", "cy", "k1", "k2"):
+            setattr(c, k, getattr(self, k))
+        c.position = np.asarray(self.c_mount, float)
+        c.R = np.asarray(self.R_mount, float)
+        return c
 
     def undistort(self, xy_d: np.ndarray, iterations: int = 20) -> np.ndarray:
         """Inverse of ``distort``: Newton on the radius, r_d = r (1 + k1 r² + k2 r⁴)."""
@@ -112,12 +118,9 @@ class Camera:
         return xy_d * scale
 
     def project(self, points_capsule: np.ndarray) -> np.ndarray:
-        """Pixels (..., 2) of points (..., 3) in capsule axes; NaN behind the camera."""
-        X = (np.asarray(points_capsule, dtype=float) - self.c_mount) @ self.R_mount  # Rᵀ(p − c), row-wise
-        Z = X[..., 2:3]
-        xy = np.where(Z > 0, X[..., :2] / np.where(Z > 0, Z, 1.0), np.nan)
-        xy_d = self.distort(xy)
-        return np.stack([self.fx * xy_d[..., 0] + self.cx, self.fy * xy_d[..., 1] + self.cy], axis=-1)
+        """Pixels (..., 2) of points (..., 3) in capsule axes; NaN behind the camera (C++)."""
+        P = np.asarray(points_capsule, dtype=float)
+        return _core.camera_project(self.core, P.reshape(-1, 3)).reshape(P.shape[:-1] + (2,))
 
     def normalised(self, uv: np.ndarray) -> np.ndarray:
         """Undistorted normalised coordinates (x, y) of pixels (..., 2): the viewing rays (x, y, 1)."""

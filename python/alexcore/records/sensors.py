@@ -43,16 +43,6 @@ def meta_for_channels(record_meta: dict, channels) -> dict:
             "markers_canopy_m": copy.deepcopy(template["markers_canopy_m"])}
 
 
-def camera_model(camera: Camera) -> _core.CameraModel:
-    """The C++ camera of a :class:`alexcore.Camera`."""
-    c = _core.CameraModel()
-    for k in ("width", "height", "fx", "fy", "cx", "cy", "k1", "k2"):
-        setattr(c, k, getattr(camera, k))
-    c.position = np.asarray(camera.c_mount, float)
-    c.R = np.asarray(camera.R_mount, float)
-    return c
-
-
 def sensor_config(desc, record_meta: dict, effects=(), gps_origin=(0.0, 0.0, 0.0)) -> _core.SensorConfig:
     """The C++ SensorConfig of a model (ModelDescription or SystemDescription), a record's JSON
     meta (camera, markers: the calibrated values) and the measurement effects among ``effects``
@@ -71,8 +61,8 @@ def sensor_config(desc, record_meta: dict, effects=(), gps_origin=(0.0, 0.0, 0.0
         raise ModelError(f"{tree.source}: no design frame '{names['canopy_frame']}' (the canopy axes)")
     cfg.canopy_axes = tree.design_frames[names["canopy"]][0].T @ frames[names["canopy_frame"]][0]
     cfg.markers = markers_from_record_meta(record_meta)
-    calibrated = camera_model(Camera.from_record_meta(record_meta))
-    true = camera_model(Camera.from_record_meta(record_meta))
+    calibrated = Camera.from_record_meta(record_meta).core
+    true = Camera.from_record_meta(record_meta).core
     try:
         fx = {e.name: e.params for e in measurement_effects(effects)}
     except EffectError as err:   # the sensor model's one error type
