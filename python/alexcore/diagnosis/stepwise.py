@@ -4,9 +4,10 @@ significant and plausible one is added, until no step is significant or the rema
 the noise floor. Deterministic candidates go first; turbulence (process noise, judged by its
 filter) only once none of them is significant. After it, the deterministic candidates that gusts
 hid are judged again, by their hold-out residuals through its filter: a strong gust field can
-drown a deterministic effect's improvement of the plain residuals, not of the innovations. Afterwards every selected
-effect must explain most of the misfit in the channels it claimed at its step, else the selection
-ends before it and the gap is reported as unexplained."""
+drown a deterministic effect's improvement of the plain residuals, not of the innovations.
+Afterwards every selected effect must explain most of the misfit in the channels it claimed at
+its step and, while a gap remains, leave none there; else the selection ends before it and the
+gap is reported as unexplained."""
 from __future__ import annotations
 
 import json
