@@ -3,10 +3,10 @@ training and a hold-out flight (cards A and B), trim and natural modes,
 fit the paper's 13 lateral parameters from offset start values, validate on
 the hold-out flight, and write a report with its figures (reports.demo)."""
 import json
-import sys
 import time
 
 from . import number
+from .. import progress
 
 
 def add_parser(sub):
@@ -26,7 +26,7 @@ def run(args):
     from ..reports.demo import demo_report
     from ..reports.fit import plot_fit
     out = prepare_output(args.out, directory=True)
-    say = lambda m: print(f"[demo] {m}", file=sys.stderr, flush=True)
+    say = lambda m: progress.say(f"[demo] {m}")
     t0 = time.perf_counter()
     flight = Flight.build()
     trim = flight.trim()

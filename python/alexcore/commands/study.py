@@ -14,10 +14,10 @@ def add_parser(sub):
 
 def run(args):
     from ..atomic import prepare_output
-    from ..records.synthetic import stderr_progress
+    from ..progress import say
     prepare_output(args.out, directory=True)
     from ..mechanics.studies import markdown, run_study
-    tables = run_study(args.which, args.out, workers=args.workers, progress=stderr_progress)
+    tables = run_study(args.which, args.out, workers=args.workers, progress=say)
     for name, table in tables.items():
         print(f"## {name}\n")
         print(markdown(table))

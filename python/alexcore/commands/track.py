@@ -1,5 +1,4 @@
 """alexcore track: the canopy markers and relative motion from the on-board video."""
-import sys
 
 
 def add_parser(sub):
@@ -13,6 +12,7 @@ def add_parser(sub):
 
 def run(args):
     from alexcore.atomic import atomic_outputs, prepare_output
+    from alexcore.progress import say
     from alexcore.records.record import read_json
     from alexcore.reconstruction.video import COASTED, LOST, TRACKED, track
     from alexcore.reports.video import plot_track
@@ -22,7 +22,7 @@ def run(args):
     meta = read_json(args.record)
 
     def progress(done, total):
-        print(f"track: frame {done}/{total}", file=sys.stderr, flush=True)
+        say(f"track: frame {done}/{total}")
 
     df = track(args.video, meta, progress=progress)
     with atomic_outputs(*outputs) as temps:   # the CSV and the plot appear together or not at all

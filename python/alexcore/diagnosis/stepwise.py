@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import multiprocessing
-import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
@@ -25,6 +24,7 @@ from ..interrupts import ignore_sigint
 from ..mechanics.effects import side_of
 from ..mechanics.flight import Flight
 from ..parallel import require_dask, worker_processes
+from ..progress import say
 from ..records.record import check_distinct
 from . import candidates as cd
 from . import statistics as st
@@ -45,7 +45,7 @@ class Diagnosis:
 
 
 def _say(msg):
-    print(f"[diagnose] {msg}", file=sys.stderr, flush=True)
+    say(f"[diagnose] {msg}")
 
 
 @contextmanager

@@ -12,12 +12,12 @@ log det does not depend on units; a ridge keeps it finite while the card is stil
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..config import settings
+from ..progress import say as progress_line
 from ..records.cards import Card, card_from_dict, load_card
 
 
@@ -93,7 +93,7 @@ def _card(name: str, duration: float, blocks: list[dict], about: str) -> Card:
 def design_card(params="lateral", duration: float = 120.0, channels=None, name: str = "designed",
                 progress=True) -> tuple[Card, list[dict], Information]:
     """The greedy D-optimal card of `duration` s: (card, chosen blocks, its information)."""
-    say = (lambda m: print(m, file=sys.stderr, flush=True)) if progress else (lambda m: None)
+    say = progress_line if progress else (lambda m: None)
     library, cfg = settings("design")["block"], settings("design")["design"]
     block_time = lambda b: b["length_s"] + cfg["recovery_s"]   # noqa: E731
     chosen: list[dict] = []

@@ -18,7 +18,6 @@ fixed): ``p["CLa"]`` and ``p.CLa`` both work, values are Python floats.
 """
 from __future__ import annotations
 
-import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -27,6 +26,7 @@ import numpy as np
 from .. import _core
 from .._core import ModelError
 from ..parallel import available_cores
+from ..progress import say
 
 METHODS = ("output-error", "filter-error")
 
@@ -249,9 +249,8 @@ def _measurements(model, t, y, channels):
 
 def _progress_printer(method):
     def show(info):
-        print(f"[{method}] iteration {info.iteration:3d}  noise update {info.outer:2d}  "
-              f"cost {info.cost:.8g}  step {info.step_norm:.3g}{'' if info.step_accepted else '  (rejected)'}",
-              file=sys.stderr, flush=True)
+        say(f"[{method}] iteration {info.iteration:3d}  noise update {info.outer:2d}  "
+            f"cost {info.cost:.8g}  step {info.step_norm:.3g}{'' if info.step_accepted else '  (rejected)'}")
     return show
 
 

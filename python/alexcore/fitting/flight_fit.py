@@ -6,7 +6,6 @@ clones); this module only assembles the records and reads the result.
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,6 +15,7 @@ from ..config import settings
 from ..mechanics.effects import parse_effects
 from ..mechanics.flight import Flight
 from ..parallel import available_cores
+from ..progress import say
 from ..records.record import Record, RecordError, check_distinct, read_record, require_channels
 from ..records.sensors import SENSOR_CHANNELS, meta_for_channels, sensor_config
 from ..records.synthetic import initial_heading
@@ -104,8 +104,8 @@ def record_simulator(flight: Flight, record: Record, fitted: list[str], channels
 
 def _progress(info):
     dec = "" if math.isnan(info.decrement) else f"  Gauss-Newton decrement {info.decrement:.3g}"
-    print(f"[fit] iteration {info.iteration:3d}  noise update {info.outer:2d}  cost {info.cost:.8g}{dec}"
-          f"{'' if info.step_accepted else '  (step rejected)'}", file=sys.stderr, flush=True)
+    say(f"[fit] iteration {info.iteration:3d}  noise update {info.outer:2d}  cost {info.cost:.8g}{dec}"
+        f"{'' if info.step_accepted else '  (step rejected)'}")
 
 
 class _Outputs:  # what estimation._result reads of a model

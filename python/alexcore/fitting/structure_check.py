@@ -8,12 +8,12 @@ for a difference elsewhere with the same signature (docs/estimation.md)."""
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..config import settings
+from ..progress import say as progress_line
 from .flight_fit import FlightFit, _records, fit_records
 
 
@@ -82,7 +82,7 @@ def check_structure(records, params="lateral", candidates=None, channels=None, e
     the likelihood ratio 2 (L_without - L_with). Stepwise: the most significant candidate joins
     the fitted set and the others are freed again, until none is significant or max_steps."""
     from ..mechanics.flight import Flight
-    say = (lambda m: print(m, file=sys.stderr, flush=True)) if progress else (lambda m: None)
+    say = progress_line if progress else (lambda m: None)
     cfg = settings("fitting")["structure_check"]
     nominal = dict(Flight.build(effects=[]).parameters)
     unknown = [c for c in (candidates or []) if c not in nominal]

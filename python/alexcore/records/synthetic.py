@@ -8,22 +8,18 @@ Defaults are in data/synthetic.toml; see docs/cards.md and docs/effects.md.
 from __future__ import annotations
 
 import math
-import sys
 import time
 
 import numpy as np
 
 from ..config import settings
 from ..mechanics.effects import Effect, parse_effects
+from ..progress import say
 from .cards import Card, inputs_from_record, load_card
 from .record import Record, RecordError
 
 # What a flight by --inputs takes over from the record it flies (the rest comes from the sensor model).
 INHERITED_META = ("rate_hz", "channel_rate_hz", "noise_std", "camera", "markers_canopy_m", "vehicle")
-
-
-def stderr_progress(message: str) -> None:
-    print(message, file=sys.stderr, flush=True)
 
 
 def initial_heading(record: Record, window_s: float | None = None) -> float:
@@ -109,7 +105,7 @@ def _flight_plan(source, duration, heading, meta_template: dict):
 
 def simulate_record(source: Card | Record | str, duration: float | None = None, effects=(), seed: int = 0,
                     name: str | None = None, params: dict | None = None, heading: float | None = None,
-                    model_file=None, progress=stderr_progress) -> tuple[Record, dict]:
+                    model_file=None, progress=say) -> tuple[Record, dict]:
     """Fly a card (a Card, or a built-in card's name or a card file) or a Record's strokes and
     return the synthetic record and its truth (the NAME.truth.json dict).
 
