@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -35,6 +36,12 @@ class Model:
     def __post_init__(self):
         self.z = st.z2(self.holdout, self.channels)
         self.floors = st.noise_floor(self.holdout, self.channels)   # the white part of what this model leaves
+
+    @cached_property
+    def input_driven(self) -> dict:
+        """The input-driven share of this model's residual (statistics.input_driven_share), computed
+        once: the report, the turbulence judgement and the verdict all read it."""
+        return st.input_driven_share(self.train, self.holdout, self.channels)
 
 
 def _fixed(effects) -> dict:
@@ -163,7 +170,7 @@ def turbulence(model: Model, blks, channels, say) -> tuple[dict, Model | None]:
     new = Model(model.effects + ["turbulence"], model.fitted, model.std, model.train, runs, channels, gusts)
     J, J0 = st.cost(new.z), st.cost(model.z)
     lower = st.improvement_lower(blks, model.z, new.z, rng)
-    driven = st.input_driven_share(model.train, model.holdout, channels)
+    driven = model.input_driven
     consistent = driven["share"] <= tcfg["max_input_driven"]
     significant = bool(1.0 - J / J0 >= sig["min_shrink"] and lower > 0.0)
     say(f"turbulence: hold-out cost {J:.4f}, step shrink {1.0 - J / J0:+.3f}, input-driven share of the residual "

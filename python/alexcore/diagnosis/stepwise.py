@@ -188,7 +188,7 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
     report = {"channels": channels, "skipped_candidates": skipped, "baseline": baseline,
               "where": st.where(model.holdout, model.z, blks, channels),
               "residuals": st.residual_character(model.holdout, channels),
-              "input_driven": st.input_driven_share(model.train, model.holdout, channels),
+              "input_driven": model.input_driven,
               "noise_floor": {"blocks": "maneuver segments" if all(r.maneuvers for r in holdout) else
                               f"windows of {blks[0].t_end - blks[0].t_start:.1f} s" if blks else "none",
                               "baseline_gap": _gap_entry(gap, channels)}}
@@ -268,7 +268,7 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
     if unexplained:
         report["verdict"]["where"] = st.where(final.holdout, final.z, blks, channels)
         report["verdict"]["residuals"] = st.residual_character(final.holdout, channels)
-        report["verdict"]["input_driven"] = st.input_driven_share(final.train, final.holdout, channels)
+        report["verdict"]["input_driven"] = final.input_driven
     report["wall_s"] = time.perf_counter() - t_start
     series = {"baseline": models[0].holdout}
     for s, m in zip(steps, models[1:]):
