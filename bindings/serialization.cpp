@@ -1,6 +1,8 @@
 #include <new>
 
+#include <nanobind/eigen/dense.h>
 #include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
 
 #include "alexcore/serialization.hpp"
 #include "bindings.hpp"
@@ -19,6 +21,8 @@ void bind_serialization(nb::module_& m) {
         "The system as versioned plain text; ModelError names a user-defined (Python) element, which cannot be written.");
   m.def("deserialize_system", &deserialize_system, "text"_a,
         "A system from serialize_system's text; ModelError names the line and element of bad input.");
+  m.def("number_fields", &number_fields, "values"_a,
+        "Each value as the shortest text that reads back to it, a NaN as '' (the records' CSV cells).");
   m.def("read_system_file", &read_system_file, "path"_a, "deserialize_system of a file's text.");
   // Pickle support (models and systems travel to Dask workers this way).
   const nb::handle model = nb::type<Model>();

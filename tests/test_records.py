@@ -137,8 +137,9 @@ def test_round_trip_is_exact(nominal, tmp_path):
     data.loc[4, "q"] = -0.0
     data.loc[5, "r"] = 5e-324
     data.loc[6, "ax"] = np.nan              # a missing sample at the row rate
-    data["comment"] = ["a, quoted \"text\""] + [""] * (len(data) - 1)   # extra columns are kept
+    data["comment"] = ["a, quoted \"text\"\non two lines"] + [""] * (len(data) - 1)   # extra columns are kept
     data["extra_num"] = np.linspace(0, 1, len(data))
+    data.loc[7:9, "extra_num"] = 1e300, -100.0, 1e16
     rec = ac.Record(data, dict(nominal.meta, custom_key={"kept": [1, 2]}))
     paths = ac.write_record(rec, tmp_path / "out")
     assert [p.name for p in paths] == ["out.csv", "out.json"]

@@ -150,6 +150,13 @@ std::string number(double x) {
   return std::string(buf, r.ptr);
 }
 
+std::vector<std::string> number_fields(const Eigen::Ref<const VectorX>& values) {
+  std::vector<std::string> out;
+  out.reserve(static_cast<size_t>(values.size()));
+  for (const double x : values) out.push_back(std::isnan(x) ? std::string() : number(x));
+  return out;
+}
+
 std::string read_text_file(const std::string& path, const std::string& what) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ModelError(path + ": cannot open the " + what + " file");

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "alexcore/model.hpp"
 #include "alexcore/system.hpp"
@@ -15,6 +16,9 @@ std::string serialize_model(const Model& model);
 // Shared by the text formats: the shortest text that reads back to the same
 // double, and a file's whole text (ModelError names the file; what: "model", ...).
 std::string number(double x);
+// number() of each value, a NaN as the empty field: the flight records' CSV
+// cells (Python's repr of a float costs 20 times as much).
+std::vector<std::string> number_fields(const Eigen::Ref<const VectorX>& values);
 std::string read_text_file(const std::string& path, const std::string& what);
 // Rebuilds the model through ModelBuilder, so every body is checked again;
 // throws ModelError naming the line of malformed input.

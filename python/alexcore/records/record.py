@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import csv
 import hashlib
-import io
 import json
 import math
 import os
@@ -21,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .._core import number_fields
 from ..atomic import atomic_outputs
 from ..config import settings
 from ..keys import check_keys, check_name, closest, read_toml
@@ -477,6 +477,10 @@ def _parse_column(values: list[str], name: str, where: Where, numeric_only: bool
     """Text fields -> float array ('' and nan are missing); a column that is not numeric is kept as
     text unless it must be numeric."""
     try:
+        return np.array(values, dtype=np.float64)
+    except ValueError:   # blank fields, or text
+        pass
+    try:
         return np.array([v if v.strip() else "nan" for v in values], dtype=np.float64)
     except ValueError:
         if not numeric_only:
@@ -577,18 +581,22 @@ def _read_parquet(path: Path) -> Record:
 # ---------------------------------------------------------------------------------------------
 # writing
 
+def _csv_field(text: str) -> str:
+    """A text cell as the csv module's minimal quoting writes it."""
+    return '"' + text.replace('"', '""') + '"' if any(c in text for c in ',"\r\n') else text
+
+
 def _format_column(s: pd.Series) -> list[str]:
     if s.dtype.kind == "f":
-        return ["" if x != x else repr(x) for x in s.astype(np.float64).tolist()]   # repr: exact round trip
-    return ["" if (x is None or (isinstance(x, float) and x != x)) else str(x) for x in s.tolist()]
+        return number_fields(s.to_numpy(np.float64))   # the shortest text that reads back exactly
+    return ["" if (x is None or (isinstance(x, float) and x != x)) else _csv_field(str(x)) for x in s.tolist()]
 
 
 def record_csv_text(record: Record) -> str:
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(record.data.columns)
-    writer.writerows(zip(*(_format_column(record.data[c]) for c in record.data.columns)))
-    return buf.getvalue()
+    # Joined by hand: csv.writer took 0.07 s of a 120 s record's 0.14 s.
+    rows = map(",".join, zip(*(_format_column(record.data[c]) for c in record.data.columns)))
+    header = ",".join(_csv_field(str(c)) for c in record.data.columns)
+    return "\n".join([header, *(row or '""' for row in rows)]) + "\n"   # '""': a row of one empty cell is not blank
 
 
 def record_json_text(record: Record) -> str:
