@@ -108,6 +108,9 @@ void bind_multibody(nb::module_& m) {
 
   nb::class_<Data>(m, "Data", "Workspace of the algorithms for one Model.")
       .def(nb::init<const Model&>(), "model"_a)
+      .def("__init__", [](Data*, nb::handle model) {  // tried after the Model overload fails
+        throw ModelError(std::string("model must be an alexcore.Model, got ") + nb::repr(model).c_str());
+      }, "model"_a.none())
       .def_prop_ro("oMi", [](const Data& d) {
         std::vector<std::pair<Matrix3, Vector3>> out;
         for (const SE3& X : d.oMi) out.emplace_back(X.R, X.t);

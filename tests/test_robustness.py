@@ -208,6 +208,17 @@ def tree():
     (lambda m, d, q, z: ac.point_position(d, 0, [1.0, 2.0]), r"point must be 3 numbers"),
     (lambda m, d, q, z: ac.body_jacobian(m, d, "canopy"), r"body must be an integer body index, got 'canopy'"),
     (lambda m, d, q, z: ac.integrate(m, q, np.zeros((2, 2))), r"v must be a vector of nv = 19 numbers"),
+    (lambda m, d, q, z: ac.Data("alex"), r"model must be an alexcore.Model, got 'alex'"),
+    (lambda m, d, q, z: ac.Data(None), r"model must be an alexcore.Model, got None"),
+    (lambda m, d, q, z: ac.ModelBuilder().add_body("b", "world", "revolute", np.eye(3), np.zeros(3), "heavy",
+                                                   np.zeros(3), np.eye(3)), r"mass must be a number \[kg\], got 'heavy'"),
+    (lambda m, d, q, z: ac.ModelBuilder().add_body("b", "world", "revolute", np.eye(3), np.zeros(2), 1.0,
+                                                   np.zeros(3), np.eye(3)), r"placement_t must be 3 numbers"),
+    (lambda m, d, q, z: ac.ModelBuilder().add_body(7, "world", "revolute", np.eye(3), np.zeros(3), 1.0,
+                                                   np.zeros(3), np.eye(3)), r"name must be a name, got 7"),
+    (lambda m, d, q, z: ac.ModelBuilder().add_body("b", "world", "revolute", np.eye(3), np.zeros(3), 1.0,
+                                                   np.zeros(3), np.eye(3), axis=np.eye(3)), r"axis must be 3 numbers"),
+    (lambda m, d, q, z: ac.ModelBuilder().set_gravity([0.0, 9.81]), r"gravity must be 3 numbers"),
 ])
 def test_multibody_arguments_raise_model_error(tree, call, message):
     with pytest.raises(ac.ModelError, match=message):
@@ -218,6 +229,8 @@ def test_multibody_good_calls_unchanged(tree):
     m, d, q, z = tree
     assert np.array_equal(ac.rnea(m, d, q, z, z), ac._core.rnea(m, d, q, z, z))
     assert ac.crba(m, d, q).shape == (m.nv, m.nv)
+    b = ac.ModelBuilder()
+    assert b.add_body("b", "world", "revolute", np.eye(3), np.zeros(3), 1.0, np.zeros(3), np.eye(3)) == 0
 
 
 # --------------------------------------------------------------------------- the same record twice
