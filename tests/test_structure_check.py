@@ -3,6 +3,10 @@ does not have, freeing F0_ctrl is significant, recovers the pretension, and move
 estimates back; a parameter that carries no misfit is not significant, alone or after F0_ctrl
 has joined the fit (stepwise)."""
 import json
+import sys
+from pathlib import Path
+
+import pytest
 
 from alexcore.config import settings
 from alexcore.fitting.structure_check import check_structure
@@ -55,3 +59,15 @@ def test_independent_nominal_record_is_recovered_once_the_structure_parameters_a
     fit = fit_records([base], params=lateral + ["F0_ctrl", "stiff_riser_x", "CdS_load"], progress=False)
     z = {n: (fit.result.parameters[n].value - truth["parameters"][n]) / fit.result.parameters[n].std for n in lateral}
     assert all(abs(v) < 3.0 for v in z.values()), z
+
+
+@pytest.mark.parametrize("pair, within, worst", [("relative_motion_drag", 13, 3.0), ("camera_misalignment", 11, 4.0)])
+def test_a_dev_pair_with_its_effect_added_is_recovered(shared, pair, within, worst):
+    """The guard of docs/estimation.md's table of the dev pairs once their effect is in the model
+    (bench/bench_effect_fits.py, 13/13 within 3 std, max 1.5, and 11/13, max 3.2): the effect fitted
+    as the diagnosis fits it, then the 13 lateral parameters and the three structure parameters with
+    the effect at those values."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
+    from bench_effect_fits import PAIRS, fit_pair
+    r = fit_pair(pair, PAIRS[pair], ["F0_ctrl", "stiff_riser_x", "CdS_load"], shared / "flight-data" / "dev")
+    assert r["within_3"] >= within and r["max_abs_z"] < worst, r["lateral_z"]
