@@ -61,6 +61,40 @@ def test_fit_command_structure_check_frees_the_parameter_that_differs(simulated,
     assert "'Cn_nope'" in capsys.readouterr().err and not (tmp_path / "t" / "structure.json").exists()
 
 
+def _diagnosis(path, effects):
+    """A diagnosis.json whose verdict named these effects ({effect: {param: value}})."""
+    path.write_text(json.dumps({"verdict": {"effects": [
+        {"effect": e, "params": {k: {"value": v, "std": 0.01} for k, v in p.items()}} for e, p in effects.items()]}}))
+    return path
+
+
+def test_fit_carries_the_effects_a_diagnosis_named(shared, tmp_path, capsys):
+    """--effects-from: the verdict's deterministic effects at their fitted values are in the model
+    (the wind of the steady-wind pair lowers the cost by far), turbulence is skipped and said so,
+    fit.json lists them; a malformed or unknown report is refused naming the file."""
+    from alexcore.cli import main
+    stem = shared / "flight-data" / "dev" / "dev_steady_wind_train"
+    diag = _diagnosis(tmp_path / "diagnosis.json", {"turbulence": {"sigma_u_ms": 1.0},
+                                                    "steady_wind": {"north_ms": 0.0, "east_ms": 4.0}})
+    fit = ["fit", str(stem), "--params", "Cnr", "--channels", "r,phi,vn,ve"]   # a steady wind shows in vn, ve
+    assert main([*fit, "--effects-from", str(tmp_path), "--out", str(tmp_path / "w")]) == 0
+    assert "not carried: turbulence" in capsys.readouterr().err
+    assert main([*fit, "--out", str(tmp_path / "n")]) == 0
+    with_wind, without = (json.loads((tmp_path / d / "fit.json").read_text()) for d in ("w", "n"))
+    assert with_wind["effects"] == [{"name": "steady_wind", "side": "process",
+                                     "values": {"speed_ms": 0.0, "from_deg": 270.0, "north_ms": 0.0, "east_ms": 4.0}}]
+    assert without["effects"] == []
+    assert with_wind["cost"] < without["cost"] - 1000
+    (tmp_path / "bad.json").write_text('{"verdict": {"effects": [{"effect": "steady_wind"}]}}')
+    _diagnosis(tmp_path / "other.json", {"gremlins": {"x": 1.0}})
+    for name, message in (("bad.json", "not a diagnosis.json"), ("other.json", "'gremlins', not a candidate"),
+                          ("missing.json", "cannot read the diagnosis")):
+        assert main(["fit", str(stem), "--effects-from", str(tmp_path / name), "--out", str(tmp_path / "x")]) == 2
+        err = capsys.readouterr().err
+        assert name in err and message in err, err
+    assert not (tmp_path / "x" / "fit.json").exists()
+
+
 def test_fit_errors_name_the_problem(simulated, tmp_path):
     stem, _ = simulated
     with pytest.raises(ValueError, match="unknown parameter 'Cn_nope'"):

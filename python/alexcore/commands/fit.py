@@ -13,6 +13,9 @@ def add_parser(sub):
     p.add_argument("--channels", help="comma-separated channels to fit (default: data/fitting.toml)")
     p.add_argument("--effects", action="append", default=[], metavar="ID:param=value,...",
                    help="switch an effect on in the model (repeatable); its parameters are named effect.param")
+    p.add_argument("--effects-from", metavar="DIAGNOSIS",
+                   help="carry the effects a diagnosis named (its diagnosis.json, or the diagnose --out "
+                        "directory) at their fitted values; turbulence is skipped (process noise)")
     p.add_argument("--holdout", nargs="+", default=[], help="records to validate the fitted model on")
     p.add_argument("--workers", type=worker_count, metavar="N",
                    help="threads for the Jacobian (default: one per core this process may use)")
@@ -35,13 +38,22 @@ def run(args):
     channels = args.channels.split(",") if args.channels is not None else None
     if args.candidates and not args.structure_check:
         raise ValueError("--candidates is an option of --structure-check")
+    effects, start = list(args.effects), None
+    if args.effects_from:
+        from ..diagnosis.candidates import diagnosed_effects
+        from ..progress import say
+        diagnosed, start, skipped = diagnosed_effects(args.effects_from)
+        effects += diagnosed
+        say(f"fit: from {args.effects_from}: {', '.join(e.name for e in diagnosed) or 'no deterministic effect'}"
+            + (f"; not carried: {', '.join(skipped)} (process noise: an output-error fit cannot model it)"
+               if skipped else ""))
     if args.structure_check:
         if args.holdout:
             raise ValueError("--structure-check fits the records alone; give the hold-out records "
                              "to a separate fit (without --holdout here)")
-        return _structure(args, out, params, channels)
-    fit = fit_records(args.records, params=params, channels=channels, effects=args.effects, holdout=args.holdout,
-                      n_threads=args.workers)
+        return _structure(args, out, params, channels, effects, start)
+    fit = fit_records(args.records, params=params, channels=channels, effects=effects, holdout=args.holdout,
+                      start=start, n_threads=args.workers)
     print(fit.result)
     if fit.holdout:
         print(f"hold-out cost {fit.holdout['cost']:.4f} per sample; " +
@@ -52,13 +64,13 @@ def run(args):
     print(f"wrote {out / 'fit.json'} and {out / 'fit.png'}", file=sys.stderr)
 
 
-def _structure(args, out, params, channels):
+def _structure(args, out, params, channels, effects, start):
     from ..atomic import atomic_outputs
     from ..reports.fit import plot_fit, plot_structure_check
     from ..config import settings
     from ..fitting.structure_check import check_structure
     candidates = [c for c in args.candidates.split(",") if c] if args.candidates else None
-    check = check_structure(args.records, params=params, channels=channels, effects=args.effects,
+    check = check_structure(args.records, params=params, channels=channels, effects=effects, start=start,
                             candidates=candidates, n_threads=args.workers)
     print(check.base.result)
     print(check)

@@ -32,6 +32,7 @@ class FlightFit:
     records: list[str]
     holdout: dict = field(default_factory=dict)
     fitted_values: dict = field(default_factory=dict)
+    effects: list = field(default_factory=list)   # the model's effects: {name, side, values} before the fit
     series: list = field(default_factory=list)   # per record: dict(t, delta_l, delta_r, measured, simulated)
 
     def to_json(self) -> dict:
@@ -47,7 +48,7 @@ class FlightFit:
                "highly_correlated": [[a, b, float(c)] for a, b, c in r.highly_correlated],
                "weak_directions": r.weak_directions(),
                "rank_deficient": bool(r.rank_deficient), "warnings": list(r.warnings),
-               "records": self.records,
+               "records": self.records, "effects": self.effects,
                "history": [{"iteration": h["iteration"], "cost": float(h["cost"])} for h in r.history]}
         if self.holdout:
             out["holdout"] = self.holdout
@@ -214,7 +215,11 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     result = _result("output-error", _Outputs(channels), fitted, res, np.asarray(res.residuals),
                      np.asarray(res.Y_model), {})
     fit = FlightFit(result, channels, fitted, [str(r.source or r.name) for r in recs],
-                    fitted_values={n: float(v) for n, v in zip(fitted, res.theta)})
+                    fitted_values={n: float(v) for n, v in zip(fitted, res.theta)},
+                    effects=[{"name": e.name, "side": e.side,
+                              "values": dict(e.params) if e.side == "measurement" else
+                              {k.split(".", 1)[1]: float(v) for k, v in flight.parameters.items()
+                               if k.startswith(e.name + ".")}} for e in effects])
     row = 0
     for rec in recs:
         n = len(rec.t)

@@ -51,13 +51,14 @@ class StructureCheck:
         return "\n".join(lines)
 
 
-def _free_each(recs, fitted, base, names, nominal, channels, effects, n_threads, say, step):
-    """Each candidate freed beside `fitted`, from the base fit's values: (ranking, fits by name)."""
+def _free_each(recs, fitted, base, names, nominal, channels, effects, start, n_threads, say, step):
+    """Each candidate freed beside `fitted`, from the base fit's values (and the values `start` sets
+    in the model, e.g. effects carried from a diagnosis): (ranking, fits by name)."""
     ranking, fits, cfg = [], {}, settings("fitting")["structure_check"]
     for k, name in enumerate(names, 1):
         bounds = {name: (0.0, None)} if name in cfg["nonnegative"] else None   # no negative damping
         fit = fit_records(recs, params=fitted + [name], channels=channels, effects=effects, progress=False,
-                          start=dict(base.fitted_values), bounds=bounds, n_threads=n_threads)
+                          start={**(start or {}), **base.fitted_values}, bounds=bounds, n_threads=n_threads)
         ps, bs = fit.result.parameters, base.result.parameters
         shift = np.array([(ps[n].value - bs[n].value) / bs[n].std for n in fitted])
         lr = 2.0 * (base.result.cost - fit.result.cost)
@@ -75,7 +76,7 @@ def _free_each(recs, fitted, base, names, nominal, channels, effects, n_threads,
     return ranking, fits
 
 
-def check_structure(records, params="lateral", candidates=None, channels=None, effects=(),
+def check_structure(records, params="lateral", candidates=None, channels=None, effects=(), start=None,
                     max_steps: int | None = None, n_threads=None, progress=True) -> StructureCheck:
     """Fit params; then free each candidate (default: data/fitting.toml's [structure_check]
     list, less the fitted ones) beside them, from the fit's values, and rank the candidates by
@@ -89,7 +90,8 @@ def check_structure(records, params="lateral", candidates=None, channels=None, e
     if unknown:
         raise ValueError(f"structure-check candidate(s) {', '.join(map(repr, unknown))} are not model parameters")
     recs = _records(records)
-    base = fit_records(recs, params=params, channels=channels, effects=effects, progress=False, n_threads=n_threads)
+    base = fit_records(recs, params=params, channels=channels, effects=effects, start=start, progress=False,
+                       n_threads=n_threads)
     fitted = list(base.parameters)
     names = [c for c in (candidates or cfg["candidates"]) if c not in fitted]
     say(f"[structure] base fit of {len(fitted)} parameters: cost {base.result.cost:.6g}")
@@ -100,7 +102,7 @@ def check_structure(records, params="lateral", candidates=None, channels=None, e
         if not left:
             break
         ranking, fits = _free_each(recs, fitted + check.selected, current, left, nominal, channels, effects,
-                                   n_threads, say, step)
+                                   start, n_threads, say, step)
         check.steps.append(ranking)
         if not ranking[0]["significant"]:
             break
