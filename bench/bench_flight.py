@@ -45,7 +45,7 @@ def main():
     print(f"  DAE stats: {s.steps} steps, {s.residual_evals} residual evaluations, "
           f"{s.jacobian_evals} Jacobian evaluations, {s.error_test_fails} error-test and "
           f"{s.nonlinear_fails} nonlinear failures")
-    print(f"target >= 500x real time: {'met' if rtf >= 500 else 'NOT met'} ({rtf:.0f}x)")
+    print(f"target >= 2000x real time (issue 15): {'met' if rtf >= 2000 else 'NOT met'} ({rtf:.0f}x)")
 
 
 if __name__ == "__main__":
