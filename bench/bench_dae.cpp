@@ -1,8 +1,10 @@
 // 120 s of a constrained system at 50 Hz output in C++ (no Python in the
 // loop): best wall time of 5 runs and the real-time factor. bench/bench_dae.py
-// writes the ALEX mechanism's system file and start state and runs this.
-//   bench_dae SYSTEM_FILE STATE_FILE [DURATION_S]
-// STATE_FILE: three lines q0, v0, parameter values.
+// writes the ALEX mechanism's system file and start state and runs this;
+// bench/bench_flight.py the flying ALEX's, its trim and maneuver card A.
+//   bench_dae SYSTEM_FILE STATE_FILE [DURATION_S [INPUTS_FILE]]
+// STATE_FILE: three lines q0, v0, parameter values. INPUTS_FILE: the input
+// table (state_file.hpp); without it every input is held at zero.
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -12,8 +14,8 @@
 #include "state_file.hpp"
 
 int main(int argc, char** argv) {
-  if (argc < 3) {
-    std::fprintf(stderr, "usage: %s SYSTEM_FILE STATE_FILE [DURATION_S]\n", argv[0]);
+  if (argc < 3 || argc > 5) {
+    std::fprintf(stderr, "usage: %s SYSTEM_FILE STATE_FILE [DURATION_S [INPUTS_FILE]]\n", argv[0]);
     return 2;
   }
   try {
@@ -25,6 +27,12 @@ int main(int argc, char** argv) {
     inputs.names = sys.input_names;
     inputs.t = Eigen::VectorXd::Zero(1);
     inputs.u = Eigen::MatrixXd::Zero(1, static_cast<int>(sys.input_names.size()));
+    if (argc > 4) {
+      const BenchInputs table = read_bench_inputs(argv[4]);
+      if (table.names != sys.input_names) throw std::runtime_error(std::string(argv[4]) + ": not the system's inputs");
+      inputs.t = table.t;
+      inputs.u = table.u;
+    }
     const int n = static_cast<int>(duration / 0.02 + 0.5) + 1;
     const Eigen::VectorXd t_out = Eigen::VectorXd::LinSpaced(n, 0.0, 0.02 * (n - 1));
     alexcore::State x0{x[0], x[1], {}};
@@ -34,8 +42,10 @@ int main(int argc, char** argv) {
       const alexcore::Trajectory tr = alexcore::simulate(sys, x[2], inputs, x0, t_out);
       if (tr.stats.wall_s < best.wall_s) best = tr.stats;
     }
-    std::printf("alexcore C++ IDAS: %.3f s wall for %.0f s, real-time factor %.0f, %ld steps, %ld residuals, drift %.1e m\n",
-                best.wall_s, t_out[n - 1], t_out[n - 1] / best.wall_s, best.steps, best.residual_evals, best.max_drift_m);
+    std::printf("alexcore C++ IDAS: %.3f s wall for %.0f s, real-time factor %.0f, %ld steps, %ld residuals, "
+                "%ld Jacobians, %ld error-test and %ld nonlinear failures, drift %.1e m\n",
+                best.wall_s, t_out[n - 1], t_out[n - 1] / best.wall_s, best.steps, best.residual_evals,
+                best.jacobian_evals, best.error_test_fails, best.nonlinear_fails, best.max_drift_m);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_dae: %s\n", e.what());
     return 1;

@@ -4,12 +4,17 @@ sensor channel evaluated at 50 Hz (the noise-free C++ sensor model on all
 6001 samples, video channels included). The trim is set-up and not timed.
 
 Prints the wall time of the DAE simulation, of the sensor model and their sum
-(the best of 3 runs), the real-time factor, and the DAE statistics.
+(the best of 3 runs), the real-time factor, and the DAE statistics; then the
+same flight (the DAE alone) from C++ without Python, when build/bench/bench_dae
+is built (`bash scripts/bench.sh bench_dae`).
 
     PYTHONPATH=python:tests python3 bench/bench_flight.py
 """
 import os
+import subprocess
+import tempfile
 import time
+from pathlib import Path
 
 import alexcore as ac
 from alexcore.mechanics.flight import Flight
@@ -29,6 +34,24 @@ def fly(flight, t, dl, dr, trim, meta):
     return {"dae": t1 - t0, "measure": t2 - t1, "total": t2 - t0, "stats": traj.stats}
 
 
+def cpp_flight(flight, t, dl, dr, trim):
+    """The DAE of the same flight by the C++ benchmark executable: system file, trim state, card A."""
+    exe = Path(__file__).resolve().parents[1] / "build/bench/bench_dae"
+    if not exe.exists():
+        print(f"(C++ executable {exe} not built: bash scripts/bench.sh bench_dae)")
+        return
+    inputs = flight.input_table(t, dl, dr)
+    line = lambda xs: " ".join(repr(float(x)) for x in xs)
+    with tempfile.TemporaryDirectory() as d:
+        (Path(d) / "flight.system").write_text(ac.serialize_system(flight.system))
+        (Path(d) / "trim.state").write_text("\n".join(map(line, (trim.q, trim.v, flight.parameter_vector()))) + "\n")
+        (Path(d) / "card_A.inputs").write_text(" ".join(inputs.names) + "\n" + "".join(
+            f"{line([tk, *uk])}\n" for tk, uk in zip(inputs.t, inputs.u)))
+        run = subprocess.run([str(exe), f"{d}/flight.system", f"{d}/trim.state", str(float(t[-1] - t[0])),
+                              f"{d}/card_A.inputs"], check=True, capture_output=True, text=True)
+    print(f"  C++ without Python (best of 5): {run.stdout.strip()}")
+
+
 def main():
     t, dl, dr, meta, heading, _, _ = _flight_plan("A", None, None, record_meta_template())
     flight = Flight.build()
@@ -45,6 +68,7 @@ def main():
     print(f"  DAE stats: {s.steps} steps, {s.residual_evals} residual evaluations, "
           f"{s.jacobian_evals} Jacobian evaluations, {s.error_test_fails} error-test and "
           f"{s.nonlinear_fails} nonlinear failures")
+    cpp_flight(flight, t, dl, dr, trim)
     print(f"target >= 2000x real time (issue 15): {'met' if rtf >= 2000 else 'NOT met'} ({rtf:.0f}x)")
 
 

@@ -29,6 +29,38 @@ inline std::vector<Eigen::VectorXd> read_bench_vectors(const std::string& path,
   return out;
 }
 
+// An input table: a line of channel names, then one line "t u_1 ... u_n" per sample.
+struct BenchInputs {
+  std::vector<std::string> names;
+  Eigen::VectorXd t;
+  Eigen::MatrixXd u;
+};
+
+inline BenchInputs read_bench_inputs(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open the input table");
+  BenchInputs out;
+  std::string line, name;
+  std::getline(in, line);
+  for (std::istringstream s(line); s >> name;) out.names.push_back(name);
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::istringstream s(line);
+    std::vector<double> row(out.names.size() + 1);
+    for (double& x : row)
+      if (!(s >> x)) throw std::runtime_error(path + ": line " + std::to_string(rows.size() + 2) + " needs t and " +
+                                              std::to_string(out.names.size()) + " inputs");
+    rows.push_back(row);
+  }
+  out.t.resize(static_cast<int>(rows.size()));
+  out.u.resize(static_cast<int>(rows.size()), static_cast<int>(out.names.size()));
+  for (int k = 0; k < out.t.size(); ++k) {
+    out.t[k] = rows[k][0];
+    for (int c = 0; c < out.u.cols(); ++c) out.u(k, c) = rows[k][c + 1];
+  }
+  return out;
+}
+
 struct BenchState {
   Eigen::VectorXd q, v, a;
 };
