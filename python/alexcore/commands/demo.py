@@ -66,20 +66,17 @@ def _fly(out, prefix: str, effects, seeds) -> None:
 def _gap(out, cfg: dict, names: list, start: dict, say) -> dict:
     """The sim-to-real gap: records flown with cfg's effects, diagnosed with every candidate (never
     told which), then the lateral fit on them without and with the effects the diagnosis named."""
-    from ..atomic import atomic_outputs
     from ..diagnosis import diagnose
     from ..diagnosis.candidates import diagnosed_effects
     from ..fitting.flight_fit import fit_records
     from ..mechanics.effects import parse_effects
-    from ..reports.diagnosis import write_html
+    from ..reports.diagnosis import write_diagnosis
     effects = parse_effects(cfg["effects"])
     say(f"gap: flying records with {', '.join(e.name for e in effects)}, which the model lacks; diagnosing blind")
     _fly(out, "gap_", effects, cfg["seeds"])
     result = diagnose([out / "gap_train"], [out / "gap_holdout"])
     (out / "gap").mkdir(exist_ok=True)
-    with atomic_outputs(out / "gap" / "diagnosis.json", out / "gap" / "report.html") as (js, page):
-        write_html(result, page)
-        js.write_text(result.to_json())
+    write_diagnosis(result, out / "gap")
     named, values, _ = diagnosed_effects(out / "gap")
     say(f"gap: diagnosis named {', '.join(e.name for e in named) or 'nothing'}; fitting without and with it")
     fits = {label: fit_records([out / "gap_train"], params=names, start={**start, **extra}, effects=carried,

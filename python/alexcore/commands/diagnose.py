@@ -24,15 +24,13 @@ def _names(text):
 
 
 def run(args):
-    from ..atomic import atomic_outputs, prepare_output
+    from ..atomic import prepare_output
     from ..diagnosis import diagnose
-    from ..reports.diagnosis import write_html
+    from ..reports.diagnosis import write_diagnosis
     out = prepare_output(args.out, directory=True)
     result = diagnose(args.train, args.holdout, effects=_names(args.effects), channels=_names(args.channels),
                       scheduler=args.scheduler, max_workers=args.workers, max_steps=args.max_steps)
-    with atomic_outputs(out / "diagnosis.json", out / "report.html") as (js, page):
-        write_html(result, page)
-        js.write_text(result.to_json())
+    write_diagnosis(result, out)
     v = result.report["verdict"]
     named = ", ".join(f"{e['effect']} ({100 * e['step_shrink']:.1f} %)" for e in v["effects"]) or "none"
     print(f"verdict: {named}; hold-out cost shrinks by {100 * v['shrink']:.1f} % in all"

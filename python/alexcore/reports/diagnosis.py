@@ -147,3 +147,13 @@ td,th{{border:1px solid #ccc;padding:3px 8px;font-size:13px}}</style></head><bod
 {remaining}
 </body></html>"""
     path.write_text(page)
+
+
+def write_diagnosis(diagnosis, out) -> tuple:
+    """OUT/diagnosis.json and OUT/report.html, both whole or neither; returns their paths."""
+    from ..atomic import atomic_outputs
+    paths = (out / "diagnosis.json", out / "report.html")
+    with atomic_outputs(*paths) as (js, page):
+        write_html(diagnosis, page)
+        js.write_text(diagnosis.to_json())
+    return paths
