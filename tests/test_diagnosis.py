@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from alexcore import _core
-from alexcore.diagnosis import diagnose
+from alexcore.diagnosis import CONFIG, diagnose
 from alexcore.diagnosis.channels import VIDEO_CHANNELS, ChannelWarning
 from alexcore.records.record import Record, RecordError, read_record, write_record
 from conftest import SHARED
@@ -78,6 +78,10 @@ def test_verdict_names_the_true_effects_and_nothing_else(name, no_truth):
     cands = report["candidates"]
     assert {c["effect"] for c in cands} == set(CANDIDATES)
     for c in cands:
+        if c.get("skipped"):   # turbulence on a residual that repeats with the inputs: not judged
+            assert c["effect"] == "turbulence" and not c["significant"]
+            assert c["input_driven_share"] > CONFIG["candidates"]["turbulence"]["max_input_driven"]
+            continue
         assert c["holdout_cost"] is not None, (c["effect"], c.get("error"))
         assert abs(c["shrink"] - (1 - c["holdout_cost"] / report["baseline"]["holdout_cost"])) < 1e-12
     # The cumulative shrink is against the baseline, each step's against the step before.

@@ -159,6 +159,14 @@ def turbulence(model: Model, blks, channels, say) -> tuple[dict, Model | None]:
     max_input_driven (statistics.input_driven_share)."""
     t0 = time.perf_counter()
     sig, tcfg = CONFIG["significance"], CONFIG["candidates"]["turbulence"]
+    driven = model.input_driven
+    if driven["share"] > tcfg["max_input_driven"]:   # it cannot be consistent: the filter is not run
+        say(f"turbulence: {driven['share']:.2f} of the residual is a repeatable response to the inputs "
+            f"(above {tcfg['max_input_driven']}): a deterministic error, not gusts; not judged")
+        return {"effect": "turbulence", "holdout_cost": None, "step_shrink": 0.0, "significant": False,
+                "consistent": False, "plausible": True, "input_driven_share": driven["share"],
+                "skipped": f"input-driven share {driven['share']:.2f} above {tcfg['max_input_driven']}: "
+                           f"the residual repeats with the inputs, so gusts cannot be its cause"}, None
     rng = np.random.default_rng([sig["seed"], ALL_EFFECTS.index("turbulence"), len(model.effects)])
     sensor_effects = [e for e in effect_specs(model.effects, model.fitted) if e.side == "measurement"]
     try:
@@ -170,14 +178,12 @@ def turbulence(model: Model, blks, channels, say) -> tuple[dict, Model | None]:
     new = Model(model.effects + ["turbulence"], model.fitted, model.std, model.train, runs, channels, gusts)
     J, J0 = st.cost(new.z), st.cost(model.z)
     lower = st.improvement_lower(blks, model.z, new.z, rng)
-    driven = model.input_driven
-    consistent = driven["share"] <= tcfg["max_input_driven"]
     significant = bool(1.0 - J / J0 >= sig["min_shrink"] and lower > 0.0)
     say(f"turbulence: hold-out cost {J:.4f}, step shrink {1.0 - J / J0:+.3f}, input-driven share of the residual "
         f"{driven['share']:.2f}, normalised innovation squared {info['normalised_innovation_squared']:.2f}: "
-        f"{'significant' if significant and consistent else 'not significant'} ({time.perf_counter() - t0:.1f} s)")
+        f"{'significant' if significant else 'not significant'} ({time.perf_counter() - t0:.1f} s)")
     entry = {"effect": "turbulence", "holdout_cost": J, "step_shrink": 1.0 - J / J0,
-             "significant": bool(significant and consistent), "bootstrap_lower": lower, "consistent": bool(consistent),
+             "significant": significant, "bootstrap_lower": lower, "consistent": True,
              "plausible": True, "input_driven_share": driven["share"],
              "method": "filter error: Dryden gusts through the flight dynamics linearised about trim, intensities "
                        "by maximum likelihood on the training residuals, hold-out one-step innovations",

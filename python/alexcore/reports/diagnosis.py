@@ -93,7 +93,8 @@ def _candidate_rows(cands) -> str:
         f"<tr><td>{html.escape(c['effect'])}</td><td>{cost(c)}</td><td>{c['step_shrink']:+.3f}</td>"
         f"<td>{'yes' if c['significant'] else 'no'}</td><td>{'yes' if c.get('plausible') else 'no'}</td><td>"
         + html.escape(", ".join(f"{k} = {p['value']:.4g} ± {p['std']:.2g}" for k, p in c.get("params", {}).items()))
-        + "</td><td>" + html.escape(c.get("error", "") or "; ".join(c.get("implausible", []))) + "</td></tr>"
+        + "</td><td>" + html.escape(c.get("error") or c.get("skipped") or "; ".join(c.get("implausible", [])))
+        + "</td></tr>"
         for c in cands)
 
 
