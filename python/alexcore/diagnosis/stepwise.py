@@ -134,11 +134,19 @@ def _baseline(train, holdout, channels, say) -> tuple[cd.Model, dict]:
     return model, info
 
 
-def _step(k, model, names, with_turbulence, pool, n_parallel, train, holdout, blks, channels, say):
+def _longest_first(names, expected) -> list[str]:
+    """The refits' submission order, longest expected first, so that the workers finish together:
+    by `expected` (each candidate's refit time at the previous step); without one, the
+    process-side candidates (their refits integrate the dynamics: 4-30 s on the dev pairs) before
+    the measurement-side ones (2-5 s)."""
+    return sorted(names, key=lambda n: (-expected.get(n, 0.0), side_of(n) == "measurement"))
+
+
+def _step(k, model, names, expected, with_turbulence, pool, n_parallel, train, holdout, blks, channels, say):
     """One step's candidate entries (request order) and the models they would make."""
     n_threads = 1 if n_parallel > 1 else None   # one fit thread each when the fits share the cores
     futures = {pool.submit(cd.refit, name, model.effects, train, holdout, model.fitted, channels, n_threads): name
-               for name in names}
+               for name in _longest_first(names, expected)}
     say(f"step {k}: {len(names)} candidate refit(s) on top of {', '.join(model.effects) or 'the baseline'}, "
         f"{n_parallel} at a time")
     entries, models = {}, {}
@@ -192,7 +200,7 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
               "noise_floor": {"blocks": "maneuver segments" if all(r.maneuvers for r in holdout) else
                               f"windows of {blks[0].t_end - blks[0].t_start:.1f} s" if blks else "none",
                               "baseline_gap": _gap_entry(gap, channels)}}
-    models, steps, first_step = [model], [], None
+    models, steps, first_step, refit_s = [model], [], None, {}
     max_steps = CONFIG["stepwise"]["max_steps"] if max_steps is None else max_steps
     deterministic = [n for n in names if n != "turbulence"]
     with _executor(scheduler, max_workers, max(len(deterministic), 1)) as (pool, n_parallel):
@@ -201,8 +209,9 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
             # Turbulence at step 1 beside the refits (the one-step ranking is complete), later only
             # when no deterministic candidate is admissible: its filter is the slowest judgement.
             with_turbulence = "turbulence" in names and k == 1
-            entries, made = _step(k, model, remaining, with_turbulence, pool, n_parallel, train, holdout,
+            entries, made = _step(k, model, remaining, refit_s, with_turbulence, pool, n_parallel, train, holdout,
                                   blks, channels, say)
+            refit_s = {e["effect"]: e["wall_s"] for e in entries if e.get("wall_s")}
             if first_step is None:
                 first_step = entries
             admissible = [e for e in entries if e["significant"] and e["plausible"] and e["effect"] != "turbulence"]
