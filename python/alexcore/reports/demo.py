@@ -6,7 +6,8 @@ from __future__ import annotations
 
 def demo_report(trim, modes, fit, names, offset: float, truth: dict, gap: dict | None, wall_s: float) -> str:
     """The report as Markdown: trim (a TrimState), modes (trim_modes), fit (a FlightFit of the
-    parameters names from start values offset by the relative offset), truth (the true values),
+    parameters names from start values offset by the relative offset; std: its corrected
+    Cramer-Rao bound, fit.json's), truth (the true values),
     gap (the demo's gap step: true effects, the diagnosis report, the fits without and with)."""
     lines = ["# alexcore demo report", "",
              f"Trim: airspeed {trim.airspeed:.2f} m/s, horizontal {trim.horizontal_speed:.2f} m/s, "
@@ -14,7 +15,7 @@ def demo_report(trim, modes, fit, names, offset: float, truth: dict, gap: dict |
              "## Modes about trim", "", "| f [Hz] | damping | label |", "|---|---|---|"]
     lines += [f"| {m['freq_hz']:.3f} | {m['damping']:.3f} | {m['label']} |" for m in modes if m["freq_hz"] > 0]
     lines += ["", f"## Fit of {len(names)} parameters (start +{100 * offset:.0f} %), card A; hold-out card B", "",
-              "| parameter | truth | estimate | CR std | error / std |", "|---|---|---|---|---|"]
+              "| parameter | truth | estimate | std | error / std |", "|---|---|---|---|---|"]
     for n, e in fit.result.parameters.items():
         lines.append(f"| {n} | {truth[n]:.5g} | {e.value:.5g} | {e.std:.3g} | {(e.value - truth[n]) / e.std:+.2f} |")
     lines += ["", f"Cost {fit.result.cost_initial:.6g} -> {fit.result.cost:.6g}; hold-out cost "
