@@ -78,8 +78,10 @@ def _gap(out, cfg: dict, names: list, start: dict, say) -> dict:
     (out / "gap").mkdir(exist_ok=True)
     write_diagnosis(result, out / "gap")
     named, values, _ = diagnosed_effects(out / "gap")
-    say(f"gap: diagnosis named {', '.join(e.name for e in named) or 'nothing'}; fitting without and with it")
-    fits = {label: fit_records([out / "gap_train"], params=names, start={**start, **extra}, effects=carried,
-                               progress=False)
-            for label, carried, extra in (("without", [], {}), ("with", named, values))}
+    say(f"gap: diagnosis named {', '.join(e.name for e in named) or 'nothing'}")
+    fits = {}
+    for label, carried, extra in (("without", [], {}), ("with", named, values)):
+        say(f"gap: fitting {len(names)} parameters {label} it" + (" (a model that lacks an effect converges "
+                                                                  "slowly, if at all)" if label == "without" else ""))
+        fits[label] = fit_records([out / "gap_train"], params=names, start={**start, **extra}, effects=carried)
     return {"true": effects, "report": result.report, "fits": fits}

@@ -49,7 +49,9 @@ def _gap_section(gap: dict, truth: dict) -> list[str]:
     lines += ["", f"Hold-out cost shrinks by {100 * v['shrink']:.1f} % in all; what remains is "
                   f"{v['remaining_gap']['ratio']:.2f} × the noise floor"
                   f"{' (a gap remains unexplained)' if v['unexplained'] else ''}.", "",
-              "The fit of the training record without and with what the diagnosis named:", "",
+              "The fit of the training record without and with what the diagnosis named ("
+              + "; ".join(f"{label}: {'converged' if f.result.converged else 'not converged'} after "
+                          f"{f.result.iterations} iterations" for label, f in gap["fits"].items()) + "):", "",
               "| parameter | truth | without: estimate | error / std | error | with: estimate | error / std | error |",
               "|---|---|---|---|---|---|---|---|"]
     fits = gap["fits"]
