@@ -13,9 +13,7 @@ state written here, no Python around the integrator), when it is built:
     bash scripts/bench.sh bench_dae
     PYTHONPATH=python python3 bench/bench_dae.py
 """
-import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -25,9 +23,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 import alexcore as ac  # noqa: E402
 from alexcore.mechanics.mjcf import q_from_qpos, qpos_from_q, system_to_mjcf  # noqa: E402
 from test_dae import displaced, twist  # noqa: E402
+from state_file import BENCH_DAE, run_bench_dae  # noqa: E402
 
 DURATION = 120.0
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def main():
@@ -78,16 +76,8 @@ def main():
     print(f"alexcore at MuJoCo's accuracy (rtol {rtol:.0e}): {w:.3f} s wall, real-time factor {DURATION / w:.0f}, "
           f"twist RMS error {err_m:.2e} rad, drift {matched.stats.max_drift_m:.1e} m, "
           f"time ratio MuJoCo (dt {dt:.2e}) / alexcore {mj_wall / w:.0f}")
-    exe = ROOT / "build/bench/bench_dae"
-    if exe.exists():
-        with tempfile.TemporaryDirectory() as d:
-            (Path(d) / "mechanism.system").write_text(ac.serialize_system(desc.system))
-            (Path(d) / "start.state").write_text("\n".join(" ".join(repr(float(x)) for x in y) for y in (
-                q0, np.zeros(desc.model.nv), desc.parameter_vector(mech))) + "\n")
-            print(subprocess.run([str(exe), f"{d}/mechanism.system", f"{d}/start.state", str(DURATION)],
-                                 check=True, capture_output=True, text=True).stdout.strip())
-    else:
-        print(f"(C++ executable {exe} not built: see the docstring)")
+    line = run_bench_dae(desc.system, q0, np.zeros(desc.model.nv), desc.parameter_vector(mech), DURATION)
+    print(line or f"(C++ executable {BENCH_DAE} not built: see the docstring)")
     print(f"target >= 1000x real time: {'met' if DURATION / wall >= 1000 else 'NOT met'} ({DURATION / wall:.0f}x)")
 
 

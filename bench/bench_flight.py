@@ -11,16 +11,14 @@ is built (`bash scripts/bench.sh bench_dae`).
     PYTHONPATH=python:tests python3 bench/bench_flight.py
 """
 import os
-import subprocess
-import tempfile
 import time
-from pathlib import Path
 
 import alexcore as ac
 from alexcore.mechanics.flight import Flight
 from alexcore.config import settings
 from alexcore.records.synthetic import _flight_plan
 from alexcore.records.sensors import record_meta_template
+from state_file import BENCH_DAE, run_bench_dae
 
 RUNS = 3
 
@@ -35,21 +33,11 @@ def fly(flight, t, dl, dr, trim, meta):
 
 
 def cpp_flight(flight, t, dl, dr, trim):
-    """The DAE of the same flight by the C++ benchmark executable: system file, trim state, card A."""
-    exe = Path(__file__).resolve().parents[1] / "build/bench/bench_dae"
-    if not exe.exists():
-        print(f"(C++ executable {exe} not built: bash scripts/bench.sh bench_dae)")
-        return
-    inputs = flight.input_table(t, dl, dr)
-    line = lambda xs: " ".join(repr(float(x)) for x in xs)
-    with tempfile.TemporaryDirectory() as d:
-        (Path(d) / "flight.system").write_text(ac.serialize_system(flight.system))
-        (Path(d) / "trim.state").write_text("\n".join(map(line, (trim.q, trim.v, flight.parameter_vector()))) + "\n")
-        (Path(d) / "card_A.inputs").write_text(" ".join(inputs.names) + "\n" + "".join(
-            f"{line([tk, *uk])}\n" for tk, uk in zip(inputs.t, inputs.u)))
-        run = subprocess.run([str(exe), f"{d}/flight.system", f"{d}/trim.state", str(float(t[-1] - t[0])),
-                              f"{d}/card_A.inputs"], check=True, capture_output=True, text=True)
-    print(f"  C++ without Python (best of 5): {run.stdout.strip()}")
+    """The DAE of the same flight by the C++ benchmark executable: its system, trim and card A."""
+    line = run_bench_dae(flight.system, trim.q, trim.v, flight.parameter_vector(), t[-1] - t[0],
+                         flight.input_table(t, dl, dr))
+    print(f"  C++ without Python (best of 5): {line}" if line else
+          f"(C++ executable {BENCH_DAE} not built: bash scripts/bench.sh bench_dae)")
 
 
 def main():

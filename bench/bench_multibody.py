@@ -44,6 +44,7 @@ import alexcore as ac
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 from trees import pinocchio_chain  # noqa: E402
+from state_file import vectors_text  # noqa: E402
 
 
 def python_calls(model, data, pm, pd, q, v, a):
@@ -112,7 +113,7 @@ def main(argv=None) -> int:
     rng = np.random.default_rng(args.seed)
     q = ac.integrate(model, ac.neutral(model), rng.standard_normal(model.nv))
     v, a = rng.standard_normal(model.nv), rng.standard_normal(model.nv)
-    state_file.write_text("\n".join(" ".join(repr(float(x)) for x in y) for y in (q, v, a)) + "\n")
+    state_file.write_text(vectors_text((q, v, a)))
     data, pd = model.create_data(), pm.createData()
     print(f"ALEX tree: {model.nbodies} bodies, nq = {model.nq}, nv = {model.nv}; files in {out}", file=sys.stderr)
 
