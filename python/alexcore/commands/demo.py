@@ -67,7 +67,7 @@ def _gap(out, cfg: dict, names: list, start: dict, say) -> dict:
     """The sim-to-real gap: records flown with cfg's effects, diagnosed with every candidate (never
     told which), then the lateral fit on them without and with the effects the diagnosis named."""
     from ..diagnosis import diagnose
-    from ..diagnosis.candidates import diagnosed_effects
+    from ..diagnosis.candidates import verdict_effects
     from ..fitting.flight_fit import fit_records
     from ..mechanics.effects import parse_effects
     from ..reports.diagnosis import write_diagnosis
@@ -77,7 +77,7 @@ def _gap(out, cfg: dict, names: list, start: dict, say) -> dict:
     result = diagnose([out / "gap_train"], [out / "gap_holdout"])
     (out / "gap").mkdir(exist_ok=True)
     write_diagnosis(result, out / "gap")
-    named, values, _ = diagnosed_effects(out / "gap")
+    named, values, _ = verdict_effects(result.report["verdict"], out / "gap" / "diagnosis.json")
     say(f"gap: diagnosis named {', '.join(e.name for e in named) or 'nothing'}")
     fits = {}
     for label, carried, extra in (("without", [], {}), ("with", named, values)):

@@ -192,11 +192,8 @@ def turbulence(model: Model, blks, channels, say) -> tuple[dict, Model | None]:
 
 
 def diagnosed_effects(path) -> tuple[list[Effect], dict, list[str]]:
-    """What a diagnosis named, for a fit that carries it (``alexcore fit --effects-from``): the
-    deterministic effects of DIAGNOSIS.json's verdict (the file, or the diagnose output directory),
-    in selection order; their values as "effect.param" -> value (the fitted ones, and the ones the
-    diagnosis holds fixed); and the names it skips: turbulence is process noise, which an
-    output-error fit cannot carry. EffectError names the file and the field of a malformed report."""
+    """verdict_effects of DIAGNOSIS.json (the file, or the diagnose output directory holding it), for
+    ``alexcore fit --effects-from``. EffectError names the file and the field of a malformed report."""
     import json
     from pathlib import Path
 
@@ -204,18 +201,28 @@ def diagnosed_effects(path) -> tuple[list[Effect], dict, list[str]]:
     file = Path(path)
     file = file / "diagnosis.json" if file.is_dir() else file
     try:
-        named = json.loads(file.read_text(encoding="utf-8"))["verdict"]["effects"]
-        found = [(e["effect"], {f"{e['effect']}.{k}": float(p["value"]) for k, p in e["params"].items()})
-                 for e in named]
+        return verdict_effects(json.loads(file.read_text(encoding="utf-8"))["verdict"], file)
     except OSError as e:
         raise EffectError(f"{file}: cannot read the diagnosis: {e.strerror or e}") from None
-    except (ValueError, KeyError, TypeError) as e:
+    except EffectError:
+        raise
+    except (ValueError, KeyError, TypeError) as e:   # malformed JSON, a missing or mistyped field
         raise EffectError(f"{file}: not a diagnosis.json (verdict.effects[].effect, .params.NAME.value): "
                           f"{type(e).__name__} {e}") from None
+
+
+def verdict_effects(verdict: dict, source) -> tuple[list[Effect], dict, list[str]]:
+    """What a verdict named, for a fit that carries it: its deterministic effects in selection order;
+    their values as "effect.param" -> value (the fitted ones, and the ones the diagnosis holds
+    fixed); and the names it skips: turbulence is process noise, which an output-error fit cannot
+    carry. source names the verdict in errors."""
+    from ..mechanics.effects import EffectError
+    found = [(e["effect"], {f"{e['effect']}.{k}": float(p["value"]) for k, p in e["params"].items()})
+             for e in verdict["effects"]]
     names = [n for n, _ in found if n != "turbulence"]
     unknown = [n for n in names if n not in CONFIG["candidates"]]
     if unknown:
-        raise EffectError(f"{file}: verdict.effects names {', '.join(map(repr, unknown))}, not a candidate of the "
+        raise EffectError(f"{source}: verdict.effects names {', '.join(map(repr, unknown))}, not a candidate of the "
                           f"diagnosis (known: {', '.join(ALL_EFFECTS)})")
     values = _fixed(names)
     for n, v in found:
