@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from alexcore.diagnosis.candidates import _fixed, effect_specs
+from alexcore.diagnosis.candidates import _fixed, effect_specs, refit
 from alexcore.diagnosis.settings import CONFIG
 from alexcore.fitting.flight_fit import fit_records
 
@@ -36,29 +36,23 @@ PAIRS["two_effects"] = ["steady_wind", "line_elasticity"]
 def fit_pair(pair: str, effects: list[str], free: list[str], dev: Path) -> dict:
     truth = json.loads((dev / f"dev_{pair}_train.truth.json").read_text())
     lateral = truth["derived"]["lateral_parameters"]
-    params, start, bounds, effect_params = list(lateral) + list(free), dict(_fixed(effects)), {}, []
-    for e in effects:
-        cand = CONFIG["candidates"][e]
-        effect_params += list(cand["params"])
-        start.update(cand["params"])
-        bounds.update({k: tuple(v) for k, v in cand.get("bounds", {}).items()})
+    effect_params = [k for e in effects for k in CONFIG["candidates"][e]["params"]]
     t0 = time.perf_counter()
-    records, first = [dev / f"dev_{pair}_train"], None
-    if effects:   # the effect as the diagnosis fits it: with its nominal parameters, on its channels
-        first = fit_records(records, params=list(CONFIG["nominal_parameters"]) + effect_params,
-                            channels=CONFIG["channels"], effects=effect_specs(effects), start=start, bounds=bounds,
-                            max_iterations=CONFIG["max_iterations"], progress=False, noise="record")
-        start.update(first.fitted_values)
+    records, first, start = [dev / f"dev_{pair}_train"], None, {}
+    if effects:   # the effect as the diagnosis refits it: with its nominal parameters, on its channels
+        first = refit(effects[-1], effects[:-1], records, [], {}, CONFIG["channels"], None)
+        start = {**_fixed(effects), **first["fitted"]}
     # Then the lateral fit with the effect in the model at those values (fitted beside the lateral
     # ones on the fit's channels, a wind or the lens is not observable there and runs off).
-    fit = fit_records(records, params=params, effects=effect_specs(effects, start), start=start, progress=False)
+    fit = fit_records(records, params=list(lateral) + list(free), effects=effect_specs(effects, start), start=start,
+                      progress=False)
     est = fit.result.parameters
     z = {n: (est[n].value - truth["parameters"][n]) / est[n].std for n in lateral}
     true_effects = {f"{e['name']}.{k}": v for e in truth["effects"] for k, v in e.get("params", {}).items()}
     return {"pair": pair, "effects": effects, "wall_s": time.perf_counter() - t0,
             "lateral_z": z, "max_abs_z": max(abs(v) for v in z.values()),
             "within_3": sum(abs(v) <= 3 for v in z.values()),
-            "effect_params": {n: {"value": first.fitted_values[n], "std": first.result.parameters[n].std,
+            "effect_params": {n: {"value": first["fitted"][n], "std": first["std"][n],
                                   "truth": true_effects.get(n)} for n in effect_params},
             "free": {n: {"value": est[n].value, "std": est[n].std, "truth": truth["parameters"].get(n)}
                      for n in free}}
