@@ -138,6 +138,32 @@ def test_fit_jacobian_from_idas_sensitivities_matches_differences(simulated, mon
         fitting.record_simulator(fl, rec, names, channels, jacobian="adjoint")
 
 
+def test_sensitivity_of_a_parameter_near_zero_holds_whatever_the_start(simulated, monkeypatch):
+    """A fitted parameter that passes near 0 (Clda at -2e-5, nominal -0.0035) keeps an accurate
+    sensitivity, the same from simulators built at different start values: its steps are scaled
+    by the start, not by theta. Scaled by |theta| they drowned in round-off, and the bound of the
+    weak Clr/Clda direction came out 1.2-5 times too small, depending on the start."""
+    from alexcore.fitting import flight_fit as fitting
+    from alexcore.config import settings
+    stem, _ = simulated
+    rec = ac.read_record(stem)
+    names, channels = ["Clr", "Clda"], list(settings("fitting")["channels"])
+    nominal = fitting.Flight.build()
+    theta = np.array([nominal.parameters["Clr"] * 1.1, -2e-5])
+    sigma = np.array([rec.noise_std[c] for c in channels])
+    dY = [fitting.record_simulator(fitting.Flight.build(params={n: nominal.parameters[n] * f for n in names}),
+                                   rec, names, channels, jacobian="sensitivities").sensitivities(theta)[1]
+          for f in (1.0, 1.2)]
+    monkeypatch.setitem(settings("fitting"), "rtol", 1e-9)
+    ref = fitting.record_simulator(nominal, rec, names, channels, jacobian="differences")
+    h = 1e-2 * abs(nominal.parameters["Clda"])  # the retrims' own noise (1e-8) swamps smaller steps
+    fd = (ref.simulate(theta + [0.0, h]) - ref.simulate(theta - [0.0, h])) / (2 * h)
+    size = np.sqrt(np.nanmean((fd / sigma) ** 2))
+    for d in dY:
+        assert np.sqrt(np.nanmean(((d[1] - fd) / sigma) ** 2)) / size < 0.02
+    assert np.sqrt(np.nanmean(((dY[0][1] - dY[1][1]) / sigma) ** 2)) / size < 0.01
+
+
 def test_fit_figure_labels_carry_each_channels_unit():
     """fit.png's panels: angles in deg, rates in deg/s, the rest in their SI unit (data/records.toml [display])."""
     from alexcore.reports.fit import _display

@@ -117,7 +117,7 @@ MatrixX FlightOutputSimulator::select_channels(const MatrixX& all) const {
 State FlightOutputSimulator::initial_state_sensitivity(const VectorX& p, int i) const {
   if (!s_.retrim) return State{};
   // The trim converges to 1e-8: a step of 1e-4 keeps its noise at ~1e-4 of the derivative.
-  const double h = 1e-4 * parameter_scale(p[i]);
+  const double h = 1e-4 * parameter_scale(s_.parameters[i]);
   VectorX pp = p, pm = p;
   pp[i] += h;
   pm[i] -= h;
@@ -141,11 +141,13 @@ bool FlightOutputSimulator::sensitivities(const VectorX& theta, MatrixX& Y, std:
   std::vector<char> failed(nt, 0);
   parallel_for(nt, [&](int g) {
     try {
+      // Scales from the base values (a fit's start), not from theta, which may pass near 0.
       SensitivityRequest req;
       std::vector<int> ks;
       for (int k = g; k < ns; k += nt) {
         ks.push_back(k);
         req.parameters.push_back(s_.fitted[k]);
+        req.scales.push_back(parameter_scale(s_.parameters[s_.fitted[k]]));
         if (s_.retrim) req.initial.push_back(initial_state_sensitivity(p, s_.fitted[k]));
       }
       runs[g] = alexcore::simulate(*s_.system, p, s_.inputs, initial_state(p), s_.t_out, s_.options, &req);
@@ -154,7 +156,7 @@ bool FlightOutputSimulator::sensitivities(const VectorX& theta, MatrixX& Y, std:
       for (size_t j = 0; j < ks.size(); ++j) {
         // The sensor model is smooth and cheap: one directional difference along the state's sensitivity.
         const TrajectorySensitivity& d = tr.sensitivities[j];
-        const double h = 1e-6 * parameter_scale(p[s_.fitted[ks[j]]]);
+        const double h = 1e-6 * req.scales[j];
         dY[ks[j]] = select_channels(
             quotient(measure_trajectory(m, cfg, tr.q + h * d.q, tr.v + h * d.v, tr.vdot + h * d.vdot), measured[g], h));
       }
@@ -172,8 +174,10 @@ bool FlightOutputSimulator::sensitivities(const VectorX& theta, MatrixX& Y, std:
   const MatrixX& all = measured[0];
   Y = select_channels(all);
   for (size_t k = 0; k < s_.sensor_parameters.size(); ++k) {
+    // An absolute step: the measurement parameters are of order 1 in their units (deg, rad/s, m/s^2)
+    // and the sensor model is algebraic, while |x| collapses for a bias near 0.
     VectorX x = theta.tail(theta.size() - ns);
-    const double h = 1e-6 * parameter_scale(x[static_cast<int>(k)]);
+    const double h = 1e-6;
     x[static_cast<int>(k)] += h;
     const SensorConfig c2 = with_sensor_parameters(s_.sensors, s_.sensor_parameters, x.data());
     dY[ns + k] = select_channels(quotient(measure_trajectory(m, c2, last_.q, last_.v, last_.vdot), all, h));

@@ -171,6 +171,10 @@ void check_request(const System& sys, const VectorX& params, const InputTable& i
     if (i < 0 || i >= params.size()) throw ModelError("simulate: sensitivity parameter index out of range");
   if (!sensitivity->initial.empty() && sensitivity->initial.size() != sensitivity->parameters.size())
     throw ModelError("simulate: one initial sensitivity per parameter expected");
+  if (!sensitivity->scales.empty() && sensitivity->scales.size() != sensitivity->parameters.size())
+    throw ModelError("simulate: one sensitivity scale per parameter expected");
+  for (double s : sensitivity->scales)
+    if (!(std::isfinite(s) && s > 0.0)) throw ModelError("simulate: sensitivity scales must be positive and finite");
 }
 
 void set_deadline(DaeWorkspace& ws, std::chrono::steady_clock::time_point wall0, double max_wall_s) {
@@ -299,7 +303,7 @@ void initial_sensitivities(const System& sys, const DaeLayout& L, const VectorX&
   VectorX yplus(N), ypplus(N), yminus(N), ypminus(N);
   for (int k = 0; k < ida.ns; ++k) {
     const int i = req.parameters[k];
-    const double h = 1e-6 * parameter_scale(params[i]);
+    const double h = 1e-6 * req.scale(params, k);
     auto at = [&](double s, VectorX& y, VectorX& yp) {
       VectorX p = params;
       p[i] += s;
@@ -332,8 +336,8 @@ void set_up_sensitivities(const System& sys, const VectorX& params, const InputT
   initial_sensitivities(sys, run.ws.layout, params, inputs, t0, x0, req, ida);
   run.sensitivity_parameters = req.parameters;
   std::vector<double> pbar;
-  for (int i : req.parameters) {
-    pbar.push_back(parameter_scale(params[i]));
+  for (int k = 0; k < ida.ns; ++k) {
+    pbar.push_back(req.scale(params, k));
     run.sensitivity_steps.push_back(kSensitivityStep * pbar.back());
   }
   check_flag(IDASensInit(ida.mem, ida.ns, IDA_STAGGERED, sensitivity_residual_fn, ida.yS, ida.ypS), "IDASensInit");

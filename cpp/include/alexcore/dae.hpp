@@ -130,17 +130,25 @@ ConsistentState consistent_state(const System& sys, const VectorX& params, const
 // without a second iteration, sensitivities kept out of the error test (the
 // step sequence is the nominal run's).
 // docs/estimation.md has the measurements behind these choices.
+// A parameter's scale for sensitivities (IDAS' pbar) and the difference
+// steps taken relative to it: |p|, or 1 for a parameter at 0.
+inline double parameter_scale(double p) { return p != 0.0 ? std::abs(p) : 1.0; }
+
 struct SensitivityRequest {
   std::vector<int> parameters;  // indices into params
   // d x0 / d params[k] per requested parameter when x0 depends on the
   // parameters (a trim); empty: it does not. q in its coordinates (a
   // quaternion's four numbers), z may be empty (at rest for the commands).
   std::vector<State> initial;
+  // The typical magnitude of each requested parameter, in place of
+  // parameter_scale(params[i]): a fit passes its start's, as |p| collapses
+  // for a parameter that passes near 0 and its steps then drown in
+  // round-off (docs/estimation.md, "Sensitivity scales"). Empty: |p|.
+  std::vector<double> scales;
+  double scale(const VectorX& params, int k) const {
+    return scales.empty() ? parameter_scale(params[parameters[k]]) : scales[k];
+  }
 };
-
-// A parameter's scale for sensitivities (IDAS' pbar) and the difference
-// steps taken relative to it: |p|, or 1 for a parameter at 0.
-inline double parameter_scale(double p) { return p != 0.0 ? std::abs(p) : 1.0; }
 
 // Integrates from x0 at t_out[0] and reports the state at every t_out; with
 // a request also the state's sensitivities (Trajectory::sensitivities).
