@@ -40,10 +40,17 @@ def cpp_flight(flight, t, dl, dr, trim):
           f"(C++ executable {BENCH_DAE} not built: bash scripts/bench.sh bench_dae)")
 
 
-def main():
+def card_a():
+    """Card A as alexcore.simulate_record flies it: the flight, its samples and strokes, the trim
+    it starts from and the record metadata the sensor model reads."""
     t, dl, dr, meta, heading, _, _ = _flight_plan("A", None, None, record_meta_template())
     flight = Flight.build()
     trim = flight.trim(float(dl[0]), float(dr[0]), heading=heading, position=tuple(settings("synthetic")["start_position_ned_m"]))
+    return flight, t, dl, dr, trim, meta
+
+
+def main():
+    flight, t, dl, dr, trim, meta = card_a()
     best = min((fly(flight, t, dl, dr, trim, meta) for _ in range(RUNS)), key=lambda r: r["total"])
     duration = float(t[-1] - t[0])
     rtf = duration / best["total"]
