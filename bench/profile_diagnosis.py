@@ -2,9 +2,9 @@
 alone, one after the other on one core (CPU seconds, so a shared machine's load matters less than
 for the whole process): the baseline fit, the baseline's input-driven share, the turbulence filter
 (with its likelihood evaluations) and every candidate's refit (with its Levenberg-Marquardt
-iterations, rejected trial steps included). --on-top-of EFFECT,...: the refits of the step after
-those effects were selected (each refitted and judged in turn first), as the stepwise selection
-does. docs/diagnosis.md ("Where the time goes") has the numbers.
+iterations, rejected trial steps included, and whether it was stopped early). --on-top-of
+EFFECT,...: the refits of the step after those effects were selected (each refitted and judged in
+turn first), as the stepwise selection does. docs/diagnosis.md ("Where the time goes") has the numbers.
     PYTHONPATH=python ALEXCORE_SHARED=/work/shared python3 bench/profile_diagnosis.py actuator_lag
     PYTHONPATH=python ALEXCORE_SHARED=/work/shared python3 bench/profile_diagnosis.py two_effects --on-top-of steady_wind
 """
@@ -52,15 +52,12 @@ def main():
     if not model.effects and "turbulence" in names:
         entry, _ = timed("turbulence filter", cd.turbulence, model, blks, channels, lambda m: None)
         print(f"  {entry['likelihood_evaluations']} likelihood evaluations by L-BFGS-B (Hessian aside)")
-    lm = []   # the Levenberg-Marquardt iterations of the refit running
-    fit_records = cd.fit_records
-    cd.fit_records = lambda *a, **k: fit_records(*a, **{**k, "progress": lm.append})
     for name in names:
         if name == "turbulence" or name in model.effects:
             continue
-        lm.clear()
-        timed(f"refit {name}", cd.refit, name, model.effects, train, holdout, model.fitted, channels, 1)
-        print(f"  {len(lm)} iterations, {sum(not i.step_accepted for i in lm)} rejected")
+        out = timed(f"refit {name}", cd.refit, name, model.effects, train, holdout, model.fitted, channels, 1)
+        print(f"  {out['iterations']} iterations, {out['rejected']} rejected"
+              f"{'; ' + out['stopped'] if out['stopped'] else ''}")
 
 
 if __name__ == "__main__":

@@ -11,12 +11,18 @@ import subprocess
 import sys
 import warnings
 from pathlib import Path
+from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 from alexcore import _core
 from alexcore.diagnosis import CONFIG, diagnose
-from alexcore.diagnosis.channels import VIDEO_CHANNELS, ChannelWarning
+from alexcore.diagnosis import candidates as cd
+from alexcore.diagnosis import statistics as st
+from alexcore.diagnosis.channels import VIDEO_CHANNELS, ChannelWarning, judged_channels
+from alexcore.diagnosis.stepwise import _baseline
+from alexcore.fitting.flight_fit import _records
 from alexcore.records.record import Record, RecordError, read_record, write_record
 from conftest import SHARED
 
@@ -83,6 +89,7 @@ def test_verdict_names_the_true_effects_and_nothing_else(name, no_truth):
             assert c["input_driven_share"] > CONFIG["candidates"]["turbulence"]["max_input_driven"]
             continue
         assert c["holdout_cost"] is not None, (c["effect"], c.get("error"))
+        assert not c.get("stopped"), c["implausible"]   # none runs far outside its range here
         assert abs(c["shrink"] - (1 - c["holdout_cost"] / report["baseline"]["holdout_cost"])) < 1e-12
     # The cumulative shrink is against the baseline, each step's against the step before.
     cost = report["baseline"]["holdout_cost"]
@@ -127,6 +134,42 @@ def test_a_withheld_effect_is_unexplained_not_another_name(name, no_truth):
                                                                         "u2", "v2", "u3", "v3", "u4", "v4"},
                          "relative_motion_drag": {"q", "theta", "vn", "ve", "vd"}}[name]
     assert sum(shares[c] for c in expected_channels if c in shares) > 0.5
+
+
+@pytest.mark.parametrize("path, stop", [
+    ([1.0, 2.45, 3.18, 3.60, 3.83, 3.95, 4.02], 5),   # dev_actuator_lag's run outward: stopped past 3.75
+    ([1.0, 1.6, 2.2, 2.6, 2.7, 2.72], None),          # settles slightly outside: its std may yet excuse it
+    ([1.0, 2.0, 4.5, 3.0, 2.0, 1.6], None),           # far out for one step, then back in
+    ([1.0, 4.5, 4.5, 4.0, 4.2, 4.4], 5),              # a new run's start (the same point), a turn, then out again
+])
+def test_a_refit_is_stopped_only_when_its_parameter_runs_far_out(path, stop):
+    """apparent_mass.scale, plausible 0.5 to 1.5: implausible whatever its std beyond 2.25 widths
+    outside (3.75); stopped only at the second accepted step in a row out there, each further out."""
+    watch = cd.FarOut("apparent_mass", ["Cnda", "Cnr", "k_ctrl", "apparent_mass.scale"])
+    stopped_at = None
+    for k, scale in enumerate(path):
+        try:
+            watch(SimpleNamespace(iteration=k, step_accepted=True, theta=np.array([0.06, -0.24, 350.0, scale])))
+        except cd.Stopped:
+            stopped_at = k
+            break
+    assert stopped_at == stop
+    if stop is not None:
+        assert watch.theta[3] == path[stop] and "apparent_mass.scale" in watch.stopped
+
+
+def test_a_refit_far_outside_the_plausible_range_is_stopped_and_says_so(no_truth):
+    """On dev_actuator_lag the added mass soaks up part of the lag: its scale runs towards 4.07 in
+    ten iterations of linear convergence. The refit ends past 3.75, judged at the values there, and
+    its entry says so: not plausible, no std."""
+    train, holdout = (_records(p) for p in pair("actuator_lag"))
+    channels = judged_channels(train, holdout)
+    model, _ = _baseline(train, holdout, channels, lambda m: None)
+    out = cd.refit("apparent_mass", [], train, holdout, model.fitted, channels, None)
+    entry, _ = cd.judge("apparent_mass", out, model, st.blocks(model.holdout, channels), channels)
+    assert entry["stopped"] and not entry["plausible"] and entry["implausible"][0].startswith("refit stopped")
+    assert entry["params"]["scale"]["std"] is None and 3.75 < entry["params"]["scale"]["value"] < 4.07
+    assert out["iterations"] < 8 and out["fitted"]["apparent_mass.scale"] == entry["params"]["scale"]["value"]
 
 
 @pytest.fixture(scope="module")
@@ -209,7 +252,6 @@ def test_records_that_share_no_judged_channel_get_an_error_naming_both(tmp_path)
 
 
 def test_a_channel_without_noise_std_is_skipped_with_a_warning_or_an_error_when_asked_for(tmp_path):
-    from alexcore.diagnosis.channels import judged_channels
     train, holdout = pair("nominal")
     t = read_record(_stripped(train[0], tmp_path / "train", noise_drop=["ay"]))
     h = read_record(holdout[0])

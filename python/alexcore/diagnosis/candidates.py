@@ -12,7 +12,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ..fitting.flight_fit import SENSOR_PARAMETERS, fit_records, simulate_records
+from ..fitting.flight_fit import SENSOR_PARAMETERS, _parameter_names, fit_records, simulate_records
 from ..mechanics.effects import Effect, registry
 from ..mechanics.flight import Flight
 from . import statistics as st
@@ -73,9 +73,54 @@ def flight_of(effects, fitted=None) -> Flight:
                         params={**_fixed(effects), **system})
 
 
+class Stopped(Exception):
+    """Ends a refit from its iteration report (FarOut)."""
+
+
+class FarOut:
+    """The early stop of one refit, as its iteration report: a candidate whose own parameter has run
+    outside the widest range the plausibility rule can allow (implausible: range_widening +
+    range_std widths of its plausible range outside it, the std counting up to one width) cannot
+    be named, so its refit ends once that parameter has lain there, further out each time, at the
+    last `iterations` (diagnosis.toml [early_stop]) accepted steps in a row; a parameter slightly
+    outside, or one turning back, is let run. `stopped` says at which values and why; `reports` and `rejected`
+    count the Levenberg-Marquardt iteration reports (the start's included)."""
+
+    def __init__(self, name, names):
+        self.name, self.names = name, names
+        self.keys = list(CONFIG["candidates"][name]["params"])
+        self.far = CONFIG["attribution"]["range_widening"] + CONFIG["attribution"]["range_std"]
+        self.outward = dict.fromkeys(self.keys, 0)
+        self.last = dict.fromkeys(self.keys, 0.0)
+        self.reports = self.rejected = 0
+        self.theta, self.stopped = None, None
+
+    def __call__(self, info):
+        self.reports += 1
+        self.rejected += not info.step_accepted
+        if not info.step_accepted:
+            return
+        for key in self.keys:
+            value = float(info.theta[self.names.index(key)])
+            out = widths_outside(self.name, key, value)
+            if out == self.last[key]:   # not moved (inside the range, or a new run's start)
+                continue
+            self.outward[key] = self.outward[key] + 1 if self.far < out > self.last[key] else 0
+            self.last[key] = out
+            if self.outward[key] >= CONFIG["early_stop"]["iterations"]:
+                lo, hi, _ = plausible_range(self.name, key)
+                self.theta = np.asarray(info.theta, dtype=float)
+                self.stopped = (f"refit stopped at iteration {info.iteration}: {key} = {value:.4g}, "
+                                f"{out:.2f} widths of its plausible range ({lo:g} to {hi:g}) outside it (implausible "
+                                f"beyond {self.far:g} whatever its std), further out at each of the last "
+                                f"{self.outward[key]} iterations; hold-out cost and shrink at the stop, not converged")
+                raise Stopped(self.stopped)
+
+
 def refit(name, model_effects, train, holdout, start, channels, n_threads):
     """Worker: candidate `name` on top of `model_effects`, all their parameters and the nominal ones
-    fitted from `start` (the step's values). Top level with picklable arguments (local pool or Dask)."""
+    fitted from `start` (the step's values), unless stopped early (FarOut; its values at the stop, no
+    std). Top level with picklable arguments (local pool or Dask)."""
     t0 = time.perf_counter()
     effects = [e for e in model_effects if e != "turbulence"] + [name]   # gusts: the filter's, not the fit's
     params = list(CONFIG["nominal_parameters"])
@@ -86,31 +131,48 @@ def refit(name, model_effects, train, holdout, start, channels, n_threads):
         first.update(cand["params"])
         bounds.update({k: tuple(v) for k, v in cand.get("bounds", {}).items()})
     specs = effect_specs(effects)
-    fit = fit_records(train, params=params, channels=channels, effects=specs,
-                      start={**_fixed(effects), **first, **start}, bounds=bounds,
-                      max_iterations=CONFIG["max_iterations"], progress=False, noise="record", n_threads=n_threads)
     flight = flight_of(effects)
-    fitted = fit.fitted_values
-    return {"fitted": fitted, "std": {n: p.std for n, p in fit.result.parameters.items()},
+    watch = FarOut(name, _parameter_names(flight, params))
+    try:
+        fit = fit_records(train, params=params, channels=channels, effects=specs,
+                          start={**_fixed(effects), **first, **start}, bounds=bounds,
+                          max_iterations=CONFIG["max_iterations"], progress=watch, noise="record", n_threads=n_threads)
+        fitted, std = fit.fitted_values, {n: p.std for n, p in fit.result.parameters.items()}
+    except Stopped:
+        fitted, std = dict(zip(watch.names, map(float, watch.theta))), {}
+    return {"fitted": fitted, "std": std, "stopped": watch.stopped,
             "holdout": [Y for _, _, Y in simulate_records(flight, holdout, fitted, channels, specs)],
             "train": [Y for _, _, Y in simulate_records(flight, train, fitted, channels, specs)],
-            "wall_s": time.perf_counter() - t0}
+            "iterations": watch.reports, "rejected": watch.rejected, "wall_s": time.perf_counter() - t0}
+
+
+def plausible_range(name, key) -> tuple[float, float, bool]:
+    """(lo, hi, magnitude) of a candidate's parameter: its plausible range (effects.toml's, or the
+    candidate's `plausible` in diagnosis.toml), and whether only its upper end counts (a magnitude
+    range: a small bias is a small effect, not an implausible one)."""
+    effect, p = key.split(".", 1)
+    spec = registry()[effect]["params"].get(p, {})
+    lo, hi = CONFIG["candidates"][name].get("plausible", {}).get(key, spec.get("range", (-np.inf, np.inf)))
+    return lo, hi, bool(spec.get("magnitude"))
+
+
+def widths_outside(name, key, value) -> float:
+    """How far a candidate's parameter value lies outside its plausible range, in widths of the
+    range (0 inside)."""
+    lo, hi, magnitude = plausible_range(name, key)
+    return max(abs(value) - hi if magnitude else max(lo - value, value - hi), 0.0) / (hi - lo)
 
 
 def implausible(name, fitted, std) -> list[str]:
-    """The candidate's fitted parameters outside their plausible range (effects.toml's, or the
-    candidate's `plausible` in diagnosis.toml), widened by range_widening of its width and by
-    range_std standard deviations; for magnitude ranges only the upper end counts (a small bias is
-    a small effect, not an implausible one)."""
+    """The candidate's fitted parameters outside their plausible range (plausible_range), widened by
+    range_widening of its width and by range_std standard deviations."""
     cfg = CONFIG["attribution"]
     out = []
     for key in CONFIG["candidates"][name]["params"]:
-        effect, p = key.split(".", 1)
-        spec = registry()[effect]["params"].get(p, {})
-        lo, hi = CONFIG["candidates"][name].get("plausible", {}).get(key, spec.get("range", (-np.inf, np.inf)))
+        lo, hi, magnitude = plausible_range(name, key)
         pad = cfg["range_widening"] * (hi - lo) + cfg["range_std"] * min(std.get(key, 0.0), abs(hi - lo))
         v = fitted[key]
-        if spec.get("magnitude"):
+        if magnitude:
             bad = abs(v) > hi + pad
         else:
             bad = not (lo - pad <= v <= hi + pad)
@@ -132,17 +194,19 @@ def judge(name, out, model: Model, blks, channels) -> tuple[dict, Model]:
     rng = np.random.default_rng([sig["seed"], ALL_EFFECTS.index(name), len(model.effects)])
     lower = st.improvement_lower(blks, model.z, z, rng)
     fitted = out["fitted"]
-    bad = implausible(name, fitted, out["std"])
+    bad = [out["stopped"]] if out["stopped"] else implausible(name, fitted, out["std"])
     entry = {
         "effect": name, "holdout_cost": J, "step_shrink": 1.0 - J / J0,
         "significant": bool(1.0 - J / J0 >= sig["min_shrink"] and lower > 0.0), "bootstrap_lower": lower,
         "plausible": not bad, "implausible": bad,
-        "params": {k.split(".", 1)[1]: {"value": fitted[k], "std": out["std"][k]}
+        "params": {k.split(".", 1)[1]: {"value": fitted[k], "std": out["std"].get(k)}
                    for k in CONFIG["candidates"][name]["params"]},
         "masking_sigma": {n: (fitted[n] - model.fitted[n]) / max(model.std.get(n, 0.0), 1e-300)
                           for n in CONFIG["nominal_parameters"]},
         "channel_step_shrink": dict(zip(channels, map(float, 1.0 - st.channel_costs(z) / st.channel_costs(model.z)))),
         "wall_s": out["wall_s"]}
+    if out["stopped"]:
+        entry["stopped"] = True
     return entry, new
 
 

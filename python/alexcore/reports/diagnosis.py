@@ -88,11 +88,14 @@ def _before_after(before, after, label_before, label_after, channels) -> str:
 
 
 def _candidate_rows(cands) -> str:
-    cost = lambda c: "" if c["holdout_cost"] is None else f"{c['holdout_cost']:.4g}"
+    # A refit stopped early (candidates.FarOut) has its values at the stop and no std.
+    at = lambda c: " at the stop" if c.get("stopped") else ""
+    cost = lambda c: "" if c["holdout_cost"] is None else f"{c['holdout_cost']:.4g}{at(c)}"
+    std = lambda p: "" if p["std"] is None else f" ± {p['std']:.2g}"
     return "".join(
-        f"<tr><td>{html.escape(c['effect'])}</td><td>{cost(c)}</td><td>{c['step_shrink']:+.3f}</td>"
+        f"<tr><td>{html.escape(c['effect'])}</td><td>{cost(c)}</td><td>{c['step_shrink']:+.3f}{at(c)}</td>"
         f"<td>{'yes' if c['significant'] else 'no'}</td><td>{'yes' if c.get('plausible') else 'no'}</td><td>"
-        + html.escape(", ".join(f"{k} = {p['value']:.4g} ± {p['std']:.2g}" for k, p in c.get("params", {}).items()))
+        + html.escape(", ".join(f"{k} = {p['value']:.4g}{std(p)}" for k, p in c.get("params", {}).items()))
         + "</td><td>" + html.escape(c.get("error") or c.get("skipped") or "; ".join(c.get("implausible", [])))
         + "</td></tr>"
         for c in cands)
