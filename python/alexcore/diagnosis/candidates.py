@@ -13,6 +13,7 @@ from functools import cached_property
 import numpy as np
 
 from ..fitting.flight_fit import SENSOR_PARAMETERS, _parameter_names, fit_records, simulate_records
+from ..interrupts import ignore_sigint
 from ..mechanics.effects import Effect, registry
 from ..mechanics.flight import Flight
 from . import statistics as st
@@ -22,13 +23,14 @@ from .turbulence import GustFilter, judge_turbulence
 
 @dataclass
 class Model:
-    """The model of one step: the effects selected so far, every fitted value and its std, and the
-    training and hold-out runs [(record, measured, simulated)] it gives; with turbulence among the
-    effects, the hold-out runs are its filter's one-step predictions and `gusts` that filter."""
+    """The model of one step: the effects selected so far, every fitted value and its std, the
+    training records, and the hold-out runs [(record, measured, simulated)] it gives; with
+    turbulence among the effects, the hold-out runs are its filter's one-step predictions and
+    `gusts` that filter."""
     effects: list[str]
     fitted: dict
     std: dict
-    train: list
+    records: list
     holdout: list
     channels: list
     gusts: GustFilter | None = None
@@ -36,6 +38,13 @@ class Model:
     def __post_init__(self):
         self.z = st.z2(self.holdout, self.channels)
         self.floors = st.noise_floor(self.holdout, self.channels)   # the white part of what this model leaves
+
+    @cached_property
+    def train(self) -> list:
+        """The training runs [(record, measured, simulated)], flown when first read: of a step's
+        candidates only the selected one's are ever read (its input-driven share, the gusts' fit)."""
+        effects = [e for e in self.effects if e != "turbulence"]   # gusts: the filter's, not the simulation's
+        return simulate_records(flight_of(effects), self.records, self.fitted, self.channels, effect_specs(effects))
 
     @cached_property
     def input_driven(self) -> dict:
@@ -117,6 +126,12 @@ class FarOut:
                 raise Stopped(self.stopped)
 
 
+def start_worker() -> None:
+    """Initializer of a local refit worker: Ctrl-C is left to the parent (ignore_sigint); being this
+    module's, it has the worker import the fit as it starts, not at its first refit."""
+    ignore_sigint()
+
+
 def refit(name, model_effects, train, holdout, start, channels, n_threads):
     """Worker: candidate `name` on top of `model_effects`, all their parameters and the nominal ones
     fitted from `start` (the step's values), unless stopped early (FarOut; its values at the stop, no
@@ -142,7 +157,6 @@ def refit(name, model_effects, train, holdout, start, channels, n_threads):
         fitted, std = dict(zip(watch.names, map(float, watch.theta))), {}
     return {"fitted": fitted, "std": std, "stopped": watch.stopped,
             "holdout": [Y for _, _, Y in simulate_records(flight, holdout, fitted, channels, specs)],
-            "train": [Y for _, _, Y in simulate_records(flight, train, fitted, channels, specs)],
             "iterations": watch.reports, "rejected": watch.rejected, "wall_s": time.perf_counter() - t0}
 
 
@@ -187,8 +201,7 @@ def judge(name, out, model: Model, blks, channels) -> tuple[dict, Model]:
     runs = [(rec, M, Y) for (rec, M, _), Y in zip(model.holdout, out["holdout"])]
     if model.gusts is not None:
         runs = model.gusts.runs(runs)
-    train = [(rec, M, Y) for (rec, M, _), Y in zip(model.train, out["train"])]
-    new = Model(model.effects + [name], out["fitted"], out["std"], train, runs, channels, model.gusts)
+    new = Model(model.effects + [name], out["fitted"], out["std"], model.records, runs, channels, model.gusts)
     z = new.z
     J, J0 = st.cost(z), st.cost(model.z)
     rng = np.random.default_rng([sig["seed"], ALL_EFFECTS.index(name), len(model.effects)])
@@ -239,7 +252,7 @@ def turbulence(model: Model, blks, channels, say) -> tuple[dict, Model | None]:
     except (RuntimeError, ValueError) as e:
         say(f"turbulence: filter error failed ({e}); not significant")
         return failed("turbulence", e), None
-    new = Model(model.effects + ["turbulence"], model.fitted, model.std, model.train, runs, channels, gusts)
+    new = Model(model.effects + ["turbulence"], model.fitted, model.std, model.records, runs, channels, gusts)
     J, J0 = st.cost(new.z), st.cost(model.z)
     lower = st.improvement_lower(blks, model.z, new.z, rng)
     significant = bool(1.0 - J / J0 >= sig["min_shrink"] and lower > 0.0)

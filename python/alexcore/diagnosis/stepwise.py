@@ -20,7 +20,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..fitting.flight_fit import _records, fit_records, simulate_records
-from ..interrupts import ignore_sigint
 from ..mechanics.effects import side_of
 from ..mechanics.flight import Flight
 from ..parallel import require_dask, worker_processes
@@ -58,7 +57,10 @@ def _executor(scheduler, max_workers, n_tasks):
             yield client.get_executor(), max(1, min(sum(client.nthreads().values()), n_tasks))
     else:
         n = worker_processes(max_workers, n_tasks)
-        with ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("spawn"), initializer=ignore_sigint) as pool:
+        spawn = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(n, mp_context=spawn, initializer=cd.start_worker) as pool:
+            for _ in range(n):   # a no-op task each: the workers start and import now, beside the baseline fit
+                pool.submit(int)
             yield pool, n
 
 
@@ -123,10 +125,8 @@ def _baseline(train, holdout, channels, say) -> tuple[cd.Model, dict]:
     say(f"baseline: fitting {', '.join(nominal)} to {len(train)} training record(s) on {len(channels)} channels")
     base = fit_records(train, params=nominal, channels=channels, max_iterations=CONFIG["max_iterations"],
                        progress=False, noise="record")
-    flight = Flight.build()
-    model = cd.Model([], dict(base.fitted_values), {n: p.std for n, p in base.result.parameters.items()},
-                     simulate_records(flight, train, base.fitted_values, channels),
-                     simulate_records(flight, holdout, base.fitted_values, channels), channels)
+    model = cd.Model([], dict(base.fitted_values), {n: p.std for n, p in base.result.parameters.items()}, train,
+                     simulate_records(Flight.build(), holdout, base.fitted_values, channels), channels)
     info = {"holdout_cost": st.cost(model.z), "train_cost": st.cost(st.z2(model.train, channels)),
             "channel_rms": {c: float(np.sqrt(np.nanmean(np.concatenate([(M - Y)[:, j] ** 2 for _, M, Y in model.holdout]))))
                             for j, c in enumerate(channels)},
@@ -187,23 +187,23 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
     names, skipped = applicable(ALL_EFFECTS if effects is None else list(effects), channels, train + holdout)
     for name, why in skipped.items():
         say(f"{name}: skipped ({why})")
-    model, baseline = _baseline(train, holdout, channels, say)
-    blks = st.blocks(model.holdout, channels)
-    rng = np.random.default_rng([CONFIG["significance"]["seed"], 99])
-    gap = st.remaining_gap(blks, model.z, model.floors, rng)
-    say(f"baseline hold-out cost {baseline['holdout_cost']:.4f} (1 = noise only), "
-        f"{gap['ratio']:.3f} x the noise floor measured in the residuals")
-    report = {"channels": channels, "skipped_candidates": skipped, "baseline": baseline,
-              "where": st.where(model.holdout, model.z, blks, channels),
-              "residuals": st.residual_character(model.holdout, channels),
-              "input_driven": model.input_driven,
-              "noise_floor": {"blocks": "maneuver segments" if all(r.maneuvers for r in holdout) else
-                              f"windows of {blks[0].t_end - blks[0].t_start:.1f} s" if blks else "none",
-                              "baseline_gap": _gap_entry(gap, channels)}}
-    models, steps, first_step, refit_s = [model], [], None, {}
     max_steps = CONFIG["stepwise"]["max_steps"] if max_steps is None else max_steps
     deterministic = [n for n in names if n != "turbulence"]
     with _executor(scheduler, max_workers, max(len(deterministic), 1)) as (pool, n_parallel):
+        model, baseline = _baseline(train, holdout, channels, say)
+        blks = st.blocks(model.holdout, channels)
+        rng = np.random.default_rng([CONFIG["significance"]["seed"], 99])
+        gap = st.remaining_gap(blks, model.z, model.floors, rng)
+        say(f"baseline hold-out cost {baseline['holdout_cost']:.4f} (1 = noise only), "
+            f"{gap['ratio']:.3f} x the noise floor measured in the residuals")
+        report = {"channels": channels, "skipped_candidates": skipped, "baseline": baseline,
+                  "where": st.where(model.holdout, model.z, blks, channels),
+                  "residuals": st.residual_character(model.holdout, channels),
+                  "input_driven": model.input_driven,
+                  "noise_floor": {"blocks": "maneuver segments" if all(r.maneuvers for r in holdout) else
+                                  f"windows of {blks[0].t_end - blks[0].t_start:.1f} s" if blks else "none",
+                                  "baseline_gap": _gap_entry(gap, channels)}}
+        models, steps, first_step, refit_s = [model], [], None, {}
         for k in range(1, max_steps + 1):
             remaining = [n for n in deterministic if n not in model.effects]
             # Turbulence at step 1 beside the refits (the one-step ranking is complete), later only
