@@ -51,7 +51,8 @@ def main():
         model = cd.judge(name, out, model, blks, channels)[1]
     if not model.effects and "turbulence" in names:
         entry, _ = timed("turbulence filter", cd.turbulence, model, blks, channels, lambda m: None)
-        print(f"  {entry['likelihood_evaluations']} likelihood evaluations by L-BFGS-B (Hessian aside)")
+        print(f"  not run: {entry['skipped']}" if "skipped" in entry else
+              f"  {entry['likelihood_evaluations']} likelihood evaluations by L-BFGS-B (Hessian aside)")
     for name in names:
         if name == "turbulence" or name in model.effects:
             continue

@@ -92,8 +92,9 @@ class FarOut:
     range_std widths of its plausible range outside it, the std counting up to one width) cannot
     be named, so its refit ends once that parameter has lain there, further out each time, at the
     last `iterations` (diagnosis.toml [early_stop]) accepted steps in a row; a parameter slightly
-    outside, or one turning back, is let run. `stopped` says at which values and why; `reports` and `rejected`
-    count the Levenberg-Marquardt iteration reports (the start's included)."""
+    outside, or one turning back, is let run. `theta` and `stopped` are the values at the stop and
+    why; `reports` and `rejected` count the Levenberg-Marquardt iteration reports (the start's
+    included)."""
 
     def __init__(self, name, names):
         self.name, self.names = name, names
