@@ -89,7 +89,8 @@ def test_verdict_names_the_true_effects_and_nothing_else(name, no_truth):
             assert c["input_driven_share"] > CONFIG["candidates"]["turbulence"]["max_input_driven"]
             continue
         assert c["holdout_cost"] is not None, (c["effect"], c.get("error"))
-        assert not c.get("stopped"), c["implausible"]   # none runs far outside its range here
+        if c.get("stopped"):   # run far outside its range (line_elasticity on the nominal pair): never named
+            assert not c["plausible"] and all(p["std"] is None for p in c["params"].values())
         assert abs(c["shrink"] - (1 - c["holdout_cost"] / report["baseline"]["holdout_cost"])) < 1e-12
     # The cumulative shrink is against the baseline, each step's against the step before.
     cost = report["baseline"]["holdout_cost"]
