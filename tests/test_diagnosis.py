@@ -129,6 +129,23 @@ def test_a_withheld_effect_is_unexplained_not_another_name(name, no_truth):
     assert sum(shares[c] for c in expected_channels if c in shares) > 0.5
 
 
+def test_the_cause_in_another_model_form_stays_named_beside_an_unexplained_gap(no_truth):
+    """The independent simulator's control-line friction is not alexcore's play model: friction
+    removes nearly all of the misfit where it acts (vn) but not quite, and an actuator lag then
+    takes up part of the rest. The lag leaves a gap in its channels having removed only part of
+    their misfit: not named. Friction removed nearly all of its channels' misfit: named, with the
+    remainder reported unexplained (it used to be rejected with the lag, leaving no name)."""
+    report = diagnosed("control_line_friction", tuple(CANDIDATES) + ("control_line_friction",))
+    v = report["verdict"]
+    assert [e["effect"] for e in v["effects"]] == ["control_line_friction"]
+    assert v["unexplained"] and v["shrink"] > 0.99
+    first = report["steps"][0]
+    assert first["effect"] == "control_line_friction" and "vn" in first["claimed_channels"]
+    assert first["explained"] >= CONFIG["attribution"]["gap_explained"] and "rejected" not in first
+    for later in report["steps"][1:]:   # the lag, soaking part of what friction's form misses
+        assert later["rejected"]
+
+
 @pytest.fixture(scope="module")
 def lag_in_gusts(tmp_path_factory):
     """An alexcore-flown pair (cards A, B) with the library's actuator lag in strong turbulence

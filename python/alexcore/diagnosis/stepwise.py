@@ -248,12 +248,15 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
                                 "elsewhere can look like it in the sensors it acts on")
             gap = st.remaining_gap(blks, models[stand].z, models[stand].floors, rng)
     while gap["significant"] and "turbulence" not in models[stand].effects:
-        # A gap remains: an effect still named must leave no gap in the channels it claimed (its
-        # residuals there consistent with noise); one that leaves the gap where it acts explains
-        # only part of a misfit it does not cause. (With turbulence the filter's innovations are
-        # not at the noise floor anyway, so the test would not tell.)
-        k = next((k for k in range(stand) if _leaves_a_gap(models[stand], steps[k]["claimed_channels"], blks, channels, rng)),
-                 None)
+        # A gap remains: an effect still named must not leave a gap where it acts having removed only
+        # part of the misfit there: it explains part of a misfit it does not cause. One that removed
+        # nearly all of it (gap_explained) is the cause, modelled in another form than the truth's,
+        # and stays named beside the unexplained remainder. (With turbulence the filter's innovations
+        # are not at the noise floor anyway, so the test would not tell.)
+        k = next((k for k in range(stand)
+                  if _leaves_a_gap(models[stand], steps[k]["claimed_channels"], blks, channels, rng)
+                  and _explained(models[k], models[stand], steps[k]["claimed_channels"], channels)
+                  < CONFIG["attribution"]["gap_explained"]), None)
         if k is None:
             break
         stand, reason = k, (f"a gap remains in the channels it claims ({', '.join(steps[k]['claimed_channels'])}): "
