@@ -35,6 +35,7 @@ def fit_errors(fit, truth: dict, names=None) -> tuple[np.ndarray, np.ndarray]:
 
 def main() -> int:
     from alexcore.fitting.flight_fit import fit_records
+    from alexcore.mechanics.flight import Flight
     from alexcore.records.synthetic import simulate_record
 
     shared = Path(os.environ.get("ALEXCORE_SHARED", Path(__file__).resolve().parents[2] / "shared"))
@@ -65,13 +66,12 @@ def main() -> int:
         print(f"  corrected std   (fit.json std):            {coverage_row(np.concatenate(corrected))}")
         print(f"  plain Cramer-Rao (fit.json cramer_rao_std): {coverage_row(np.concatenate(plain))}")
     free = [n for n in args.free.split(",") if n]
+    lateral = Flight.build().description.groups["lateral"]
     for name in args.independent:
         base = shared / "flight-data" / "dev" / name
         truth = json.loads(Path(f"{base}.truth.json").read_text())["parameters"]
-        lateral = None
-        for extra in ([], free) if free else ([],):
+        for extra in [[]] + ([free] if free else []):
             fit = fit_records([base], params=["lateral"] + extra, progress=False)
-            lateral = lateral or list(fit.result.parameters)
             c, p = fit_errors(fit, truth, lateral)
             print(f"independent {name}" + (f", with {', '.join(extra)} freed:" if extra else ":"))
             print(f"  corrected std:    {coverage_row(c)}")

@@ -178,7 +178,7 @@ def test_the_cause_in_another_model_form_stays_named_beside_an_unexplained_gap(n
     removes nearly all of the misfit where it acts (vn) but not quite, and an actuator lag then
     takes up part of the rest. The lag leaves a gap in its channels having removed only part of
     their misfit: not named. Friction removed nearly all of its channels' misfit: named, with the
-    remainder reported unexplained (it used to be rejected with the lag, leaving no name)."""
+    remainder reported unexplained, not rejected with the lag."""
     report = diagnosed("control_line_friction", tuple(CANDIDATES) + ("control_line_friction",))
     v = report["verdict"]
     assert [e["effect"] for e in v["effects"]] == ["control_line_friction"]

@@ -141,8 +141,8 @@ def test_fit_jacobian_from_idas_sensitivities_matches_differences(simulated, mon
 def test_sensitivity_of_a_parameter_near_zero_holds_whatever_the_start(simulated, monkeypatch):
     """A fitted parameter that passes near 0 (Clda at -2e-5, nominal -0.0035) keeps an accurate
     sensitivity, the same from simulators built at different start values: its steps are scaled
-    by the start, not by theta. Scaled by |theta| they drowned in round-off, and the bound of the
-    weak Clr/Clda direction came out 1.2-5 times too small, depending on the start."""
+    by the start, not by theta (|theta| would drown them in round-off, and the bound of the weak
+    Clr/Clda direction would depend on the start: docs/estimation.md, "Sensitivity scales")."""
     from alexcore.fitting import flight_fit as fitting
     from alexcore.config import settings
     stem, _ = simulated

@@ -114,10 +114,10 @@ MatrixX FlightOutputSimulator::select_channels(const MatrixX& all) const {
   return out;
 }
 
-State FlightOutputSimulator::initial_state_sensitivity(const VectorX& p, int i) const {
+State FlightOutputSimulator::initial_state_sensitivity(const VectorX& p, int i, double scale) const {
   if (!s_.retrim) return State{};
   // The trim converges to 1e-8: a step of 1e-4 keeps its noise at ~1e-4 of the derivative.
-  const double h = 1e-4 * parameter_scale(s_.parameters[i]);
+  const double h = 1e-4 * scale;
   VectorX pp = p, pm = p;
   pp[i] += h;
   pm[i] -= h;
@@ -148,7 +148,7 @@ bool FlightOutputSimulator::sensitivities(const VectorX& theta, MatrixX& Y, std:
         ks.push_back(k);
         req.parameters.push_back(s_.fitted[k]);
         req.scales.push_back(parameter_scale(s_.parameters[s_.fitted[k]]));
-        if (s_.retrim) req.initial.push_back(initial_state_sensitivity(p, s_.fitted[k]));
+        if (s_.retrim) req.initial.push_back(initial_state_sensitivity(p, s_.fitted[k], req.scales.back()));
       }
       runs[g] = alexcore::simulate(*s_.system, p, s_.inputs, initial_state(p), s_.t_out, s_.options, &req);
       const Trajectory& tr = runs[g];

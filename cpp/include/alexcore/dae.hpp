@@ -124,16 +124,16 @@ struct ConsistentState {
 ConsistentState consistent_state(const System& sys, const VectorX& params, const InputTable& inputs,
                                  double t0, const VectorX& q0, const VectorX& v0, const VectorX& z0 = VectorX());
 
+// A parameter's scale for sensitivities (IDAS' pbar) and the difference
+// steps taken relative to it: |p|, or 1 for a parameter at 0.
+inline double parameter_scale(double p) { return p != 0.0 ? std::abs(p) : 1.0; }
+
 // Forward sensitivities of the trajectory with respect to some parameters:
 // IDAS' staggered corrector on the sensitivity equations, their residuals by
 // dae_sensitivity_residual, a first correction within tolerance accepted
 // without a second iteration, sensitivities kept out of the error test (the
 // step sequence is the nominal run's).
 // docs/estimation.md has the measurements behind these choices.
-// A parameter's scale for sensitivities (IDAS' pbar) and the difference
-// steps taken relative to it: |p|, or 1 for a parameter at 0.
-inline double parameter_scale(double p) { return p != 0.0 ? std::abs(p) : 1.0; }
-
 struct SensitivityRequest {
   std::vector<int> parameters;  // indices into params
   // d x0 / d params[k] per requested parameter when x0 depends on the

@@ -57,8 +57,9 @@ class FlightOutputSimulator : public OutputSimulator {
   const Trajectory& last_trajectory() const { return last_; }
   // Initial state for theta: the trim (if retrim) or x0.
   State initial_state(const VectorX& p) const;
-  // d initial_state / d p[i] (central differences of the trim; empty without retrim).
-  State initial_state_sensitivity(const VectorX& p, int i) const;
+  // d initial_state / d p[i] (central differences of the trim, steps relative to the parameter's
+  // scale; empty without retrim).
+  State initial_state_sensitivity(const VectorX& p, int i, double scale) const;
 
  private:
   MatrixX select_channels(const MatrixX& all) const;  // the record's channels of all sensor channels
