@@ -3,6 +3,7 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
+#include "alexcore/flight_filter_simulator.hpp"
 #include "alexcore/flight_output_simulator.hpp"
 #include "bindings.hpp"
 
@@ -31,4 +32,30 @@ void bind_flight(nb::module_& m) {
          "idas_sensitivities"_a = false, "sensitivity_threads"_a = 1)
       .def("trajectory", &FlightOutputSimulator::last_trajectory, nb::rv_policy::copy,
            "The trajectory of the last simulate (a copy: the next simulate overwrites it).");
+  nb::class_<FlightFilterSimulator, OutputSimulator>(m, "FlightFilterSimulator",
+      "One flight record for the filter-error fit: an extended Kalman filter whose prediction is the DAE. "
+      "simulate(theta) gives the negated whitened innovations (compare with zero measurements).")
+      .def("__init__", [](FlightFilterSimulator* self, const FlightOutputSimulator& record, const MatrixX& Phi,
+                          const MatrixX& Q, const MatrixX& P0, const MatrixX& C, const VectorX& R, const MatrixX& basis,
+                          const MatrixX& N, const MatrixX& H, std::vector<int> gust_inputs, int vn, int ve,
+                          const VectorX& psi, const MatrixX& measured) {
+        GustFilterModel g{Phi, Q, P0, C, R, basis, N, H, std::move(gust_inputs), vn, ve, psi};
+        new (self) FlightFilterSimulator(record.setup(), std::move(g), measured);
+      }, "record"_a, "Phi"_a, "Q"_a, "P0"_a, "C"_a, "R"_a, "basis"_a, "N"_a, "H"_a, "gust_inputs"_a, "vn"_a, "ve"_a,
+         "psi"_a, "measured"_a)
+      .def("run", [](const FlightFilterSimulator& f, const VectorX& theta) {
+        FlightFilterSimulator::Pass p;
+        {
+          nb::gil_scoped_release release;
+          p = f.run(theta);
+        }
+        nb::dict d;
+        d["predicted"] = std::move(p.predicted);
+        d["innovations"] = std::move(p.innovations);
+        d["whitened"] = std::move(p.whitened);
+        d["neg_log_likelihood"] = p.neg_log_likelihood;
+        d["steps"] = p.steps;
+        return d;
+      }, "theta"_a, "One filter pass: predictions y_k|k-1, innovations, whitened innovations, "
+                    "negative log-likelihood (without the 2 pi term), IDAS steps.");
 }

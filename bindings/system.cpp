@@ -107,6 +107,7 @@ void bind_system(nb::module_& m) {
       .def_rw("atol_q", &SimulationOptions::atol_q)
       .def_rw("atol_v", &SimulationOptions::atol_v)
       .def_rw("max_step", &SimulationOptions::max_step)
+      .def_rw("initial_step", &SimulationOptions::initial_step)
       .def_rw("max_steps", &SimulationOptions::max_steps)
       .def_rw("max_wall_s", &SimulationOptions::max_wall_s)
       .def_rw("newton_coefficient", &SimulationOptions::newton_coefficient);

@@ -69,7 +69,7 @@ def test_a_steady_gust_along_heading_or_down_carries_the_vehicle_with_the_air():
     the ground velocity changes by the gust, attitude and rates do not (lstsq: the heading is free)."""
     channels = list(CONFIG["channels"])
     flight = Flight.build()
-    A, B, C, D = seen_part(*flight_linearisation(flight, flight.trim(), record_meta_template(), channels, 1e-5))
+    A, B, C, D = seen_part(*flight_linearisation(flight, flight.trim(), record_meta_template(), channels, 1e-5)[:4])
     for gust, channel in ((0, "vn"), (2, "vd")):
         x = np.linalg.lstsq(A, -B[:, gust], rcond=None)[0]
         y = dict(zip(channels, C @ x + D[:, gust]))

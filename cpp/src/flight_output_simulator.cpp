@@ -93,18 +93,26 @@ MatrixX quotient(const MatrixX& a, const MatrixX& b, double h) {
 }
 }  // namespace
 
+VectorX FlightOutputSimulator::system_parameters(const VectorX& theta) const {
+  return alexcore::system_parameters(s_, theta);
+}
+
+SensorConfig FlightOutputSimulator::sensor_config(const VectorX& theta) const {
+  return with_sensor_parameters(s_.sensors, s_.sensor_parameters, theta.data() + s_.fitted.size());
+}
+
 void FlightOutputSimulator::simulate(const VectorX& theta, MatrixX& Y) {
   if (theta.size() != n_parameters()) throw ModelError("flight simulator: theta has the wrong size");
   const int ns = static_cast<int>(s_.fitted.size());
   const VectorX theta_sys = theta.head(ns);
   if (!have_last_ || theta_sys != last_system_theta_) {
-    const VectorX p = system_parameters(s_, theta);
+    const VectorX p = system_parameters(theta);
     have_last_ = false;
     last_ = alexcore::simulate(*s_.system, p, s_.inputs, initial_state(p), s_.t_out, s_.options);
     last_system_theta_ = theta_sys;
     have_last_ = true;
   }
-  const SensorConfig cfg = with_sensor_parameters(s_.sensors, s_.sensor_parameters, theta.data() + ns);
+  const SensorConfig cfg = sensor_config(theta);
   Y = select_channels(measure_trajectory(s_.system->model, cfg, last_.q, last_.v, last_.vdot));
 }
 
@@ -129,9 +137,9 @@ bool FlightOutputSimulator::sensitivities(const VectorX& theta, MatrixX& Y, std:
   if (!s_.idas_sensitivities) return false;
   if (theta.size() != n_parameters()) throw ModelError("flight simulator: theta has the wrong size");
   const int ns = static_cast<int>(s_.fitted.size());
-  const VectorX p = system_parameters(s_, theta);
+  const VectorX p = system_parameters(theta);
   const Model& m = s_.system->model;
-  const SensorConfig cfg = with_sensor_parameters(s_.sensors, s_.sensor_parameters, theta.data() + ns);
+  const SensorConfig cfg = sensor_config(theta);
   dY.assign(n_parameters(), MatrixX());
 
   // The system parameters dealt out over the threads, one IDAS run each.

@@ -166,6 +166,8 @@ void check_request(const System& sys, const VectorX& params, const InputTable& i
   for (int k = 1; k < t_out.size(); ++k)
     if (!(t_out[k] > t_out[k - 1])) throw ModelError("simulate: output times must be strictly increasing");
   if (!(opt.rtol > 0) || !(opt.atol_q > 0) || !(opt.atol_v > 0)) throw ModelError("simulate: tolerances must be positive");
+  if (!(opt.initial_step >= 0.0 && std::isfinite(opt.initial_step)))
+    throw ModelError("simulate: initial_step must be finite and >= 0 (0: IDAS' estimate)");
   if (!sensitivity) return;
   for (int i : sensitivity->parameters)
     if (i < 0 || i >= params.size()) throw ModelError("simulate: sensitivity parameter index out of range");
@@ -242,6 +244,7 @@ void set_up_integrator(const System& sys, const VectorX& params, const InputTabl
   check_flag(IDASetSuppressAlg(ida.mem, SUNTRUE), "IDASetSuppressAlg");
   check_flag(IDASetMaxNumSteps(ida.mem, opt.max_steps), "IDASetMaxNumSteps");
   if (opt.max_step > 0) check_flag(IDASetMaxStep(ida.mem, opt.max_step), "IDASetMaxStep");
+  if (opt.initial_step > 0) check_flag(IDASetInitStep(ida.mem, opt.initial_step), "IDASetInitStep");
 }
 
 // From a steady state the integrator would grow its step past an input

@@ -27,6 +27,7 @@ struct SimulationOptions {
   double atol_q = 1e-8;   // positions [m], angles [rad], quaternions
   double atol_v = 1e-6;   // velocities
   double max_step = 0.0;  // 0: none (the integrator stops on every input kink, InputTable::kinks)
+  double initial_step = 0.0;  // 0: IDAS' estimate (the filter-error fit restarts at every sample)
   long max_steps = 2'000'000;  // over the whole run
   double max_wall_s = 0.0;     // 0: no limit; else the run ends with SimulationError
   double newton_coefficient = 0.0;  // IDA's Newton convergence coefficient; 0: 1e-9 / rtol within [0.01, 0.33]

@@ -60,9 +60,14 @@ class FlightOutputSimulator : public OutputSimulator {
   // d initial_state / d p[i] (central differences of the trim, steps relative to the parameter's
   // scale; empty without retrim).
   State initial_state_sensitivity(const VectorX& p, int i, double scale) const;
+  // What theta means: all system parameters with the fitted ones set, and the
+  // sensor model with the measurement-side ones set.
+  VectorX system_parameters(const VectorX& theta) const;
+  SensorConfig sensor_config(const VectorX& theta) const;
+  MatrixX select_channels(const MatrixX& all) const;  // the record's channels of all sensor channels
+  const FlightRecordSetup& setup() const { return s_; }
 
  private:
-  MatrixX select_channels(const MatrixX& all) const;  // the record's channels of all sensor channels
   FlightRecordSetup s_;
   Trajectory last_;
   VectorX last_system_theta_;  // the system part of theta that made last_ (measurement-only trials reuse it)

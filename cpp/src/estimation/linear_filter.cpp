@@ -6,15 +6,14 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Cholesky>
-
 #include "alexcore/model.hpp"
 
 namespace alexcore {
 
-LinearFilterPass linear_filter_innovations(const MatrixX& Phi, const MatrixX& Q, const MatrixX& C, const VectorX& R,
-                                           const MatrixX& Y, const VectorX& x0, const MatrixX& P0) {
-  const Eigen::Index nx = Phi.rows(), ny = C.rows(), N = Y.rows();
+CovarianceRecursion::CovarianceRecursion(const MatrixX& Phi, const MatrixX& Q, const MatrixX& C, const VectorX& R,
+                                         const MatrixX& P0)
+    : Phi_(Phi), Q_(Q), C_(C), R_(R), P_(P0) {
+  const Eigen::Index nx = Phi.rows(), ny = C.rows();
   auto square = [nx](const MatrixX& M, const char* name) {
     if (M.rows() != nx || M.cols() != nx)
       throw ModelError(std::string("linear filter: ") + name + " must be " + std::to_string(nx) + " x " +
@@ -26,6 +25,36 @@ LinearFilterPass linear_filter_innovations(const MatrixX& Phi, const MatrixX& Q,
   if (C.cols() != nx) throw ModelError("linear filter: C must have " + std::to_string(nx) + " columns");
   if (R.size() != ny || !(R.array() > 0.0).all())
     throw ModelError("linear filter: R must hold one positive variance per output (" + std::to_string(ny) + ")");
+}
+
+void CovarianceRecursion::next(const std::vector<Eigen::Index>& valid) {
+  if (++k_ > 0) {
+    PhiP_.noalias() = Phi_ * P_;
+    P_.noalias() = PhiP_ * Phi_.transpose();
+    P_ += Q_;
+  }
+  if (valid.empty()) {
+    K_.resize(P_.rows(), 0);
+    return;
+  }
+  const MatrixX Cv = C_(valid, Eigen::all);
+  PCt_.noalias() = P_ * Cv.transpose();
+  S_.noalias() = Cv * PCt_;
+  S_.diagonal() += R_(valid);
+  llt_.compute(S_);
+  if (llt_.info() != Eigen::Success)
+    throw ModelError("linear filter: innovation covariance not positive definite at sample " + std::to_string(k_));
+  K_ = llt_.solve(PCt_.transpose()).transpose();  // P C^T S^-1
+  // P - K S K^T, kept symmetric (the Joseph form costs twice as much and changed the likelihood
+  // of the dev records by less than 1e-13 relative)
+  P_.noalias() -= K_ * PCt_.transpose();
+  P_ = 0.5 * (P_ + P_.transpose()).eval();
+}
+
+LinearFilterPass linear_filter_innovations(const MatrixX& Phi, const MatrixX& Q, const MatrixX& C, const VectorX& R,
+                                           const MatrixX& Y, const VectorX& x0, const MatrixX& P0) {
+  CovarianceRecursion cov(Phi, Q, C, R, P0);
+  const Eigen::Index nx = Phi.rows(), ny = C.rows(), N = Y.rows();
   if (Y.cols() != ny) throw ModelError("linear filter: Y must have " + std::to_string(ny) + " columns");
   if (x0.size() != nx) throw ModelError("linear filter: x0 must have " + std::to_string(nx) + " entries");
 
@@ -34,37 +63,21 @@ LinearFilterPass linear_filter_innovations(const MatrixX& Phi, const MatrixX& Q,
   pass.innovations = MatrixX::Constant(N, ny, nan);
   pass.innovation_variance = MatrixX::Constant(N, ny, nan);
   VectorX x = x0;
-  MatrixX P = P0, PhiP(nx, nx), PCt, S, K;
-  Eigen::LLT<MatrixX> llt;
   std::vector<Eigen::Index> valid;
   for (Eigen::Index k = 0; k < N; ++k) {
     check_interrupt();
-    if (k > 0) {
-      x = Phi * x;
-      PhiP.noalias() = Phi * P;
-      P.noalias() = PhiP * Phi.transpose();
-      P += Q;
-    }
+    if (k > 0) x = Phi * x;
     valid.clear();
     for (Eigen::Index j = 0; j < ny; ++j)
       if (std::isfinite(Y(k, j))) valid.push_back(j);
+    cov.next(valid);
     if (valid.empty()) continue;
-    const MatrixX Cv = C(valid, Eigen::all);
-    const VectorX nu = Y.row(k)(valid).transpose() - Cv * x;
-    PCt.noalias() = P * Cv.transpose();
-    S.noalias() = Cv * PCt;
-    S.diagonal() += R(valid);
-    llt.compute(S);
-    if (llt.info() != Eigen::Success)
-      throw ModelError("linear filter: innovation covariance not positive definite at sample " + std::to_string(k));
-    K = llt.solve(PCt.transpose()).transpose();  // P C^T S^-1
-    x += K * nu;
-    // P - K S K^T, kept symmetric (the Joseph form costs twice as much and changed the likelihood
-    // of the dev records by less than 1e-13 relative)
-    P.noalias() -= K * PCt.transpose();
-    P = 0.5 * (P + P.transpose()).eval();
+    const VectorX nu = Y.row(k)(valid).transpose() - C(valid, Eigen::all) * x;
+    x += cov.gain() * nu;
+    const Eigen::LLT<MatrixX>& llt = cov.factor();
     pass.neg_log_likelihood += 0.5 * llt.matrixL().solve(nu).squaredNorm() + llt.matrixLLT().diagonal().array().log().sum();
     pass.n_valid += static_cast<int>(valid.size());
+    const MatrixX& S = cov.innovation_covariance();
     for (size_t a = 0; a < valid.size(); ++a) {
       pass.innovations(k, valid[a]) = nu[a];
       pass.innovation_variance(k, valid[a]) = S(a, a);

@@ -1,4 +1,4 @@
-"""alexcore fit: maximum-likelihood fit of flight records (output error)."""
+"""alexcore fit: maximum-likelihood fit of flight records (output error, or filter error)."""
 import json
 import sys
 
@@ -16,6 +16,9 @@ def add_parser(sub):
     p.add_argument("--effects-from", metavar="DIAGNOSIS",
                    help="carry the effects a diagnosis named (its diagnosis.json, or the diagnose --out "
                         "directory) at their fitted values; turbulence is skipped (process noise)")
+    p.add_argument("--method", choices=("output-error", "filter-error"), default="output-error",
+                   help="output-error (default), or filter-error for turbulent records: an extended Kalman "
+                        "filter on the flight's DAE with gust process noise, started from the output-error fit")
     p.add_argument("--holdout", nargs="+", default=[], help="records to validate the fitted model on")
     p.add_argument("--workers", type=worker_count, metavar="N",
                    help="threads for the Jacobian (default: one per core this process may use)")
@@ -45,13 +48,17 @@ def run(args):
         diagnosed, start, skipped = diagnosed_effects(args.effects_from)
         effects += diagnosed
         say(f"fit: from {args.effects_from}: {', '.join(e.name for e in diagnosed) or 'no deterministic effect'}"
-            + (f"; not carried: {', '.join(skipped)} (process noise: an output-error fit cannot model it)"
+            + (f"; not carried: {', '.join(skipped)} (process noise: --method filter-error estimates its own)"
                if skipped else ""))
     if args.structure_check:
+        if args.method != "output-error":
+            raise ValueError("--structure-check runs output-error fits; it does not take --method filter-error")
         if args.holdout:
             raise ValueError("--structure-check fits the records alone; give the hold-out records "
                              "to a separate fit (without --holdout here)")
         return _structure(args, out, params, channels, effects, start)
+    if args.method == "filter-error":
+        from ..fitting.flight_filter_fit import fit_records_filter_error as fit_records
     fit = fit_records(args.records, params=params, channels=channels, effects=effects, holdout=args.holdout,
                       start=start, n_threads=args.workers)
     print(fit.result)

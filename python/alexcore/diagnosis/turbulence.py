@@ -36,11 +36,16 @@ class ResidualModel:
     """Discrete residual model of one record: x_{k+1} = Phi x_k + w_k, e_k = C x_k + v_k.
     Q and P0 hold one matrix per gust component at unit intensity: the process-noise
     covariance over one sample and the initial covariance are sum_i sigma_i^2 Q[i],
-    sum_i sigma_i^2 P0[i]."""
+    sum_i sigma_i^2 P0[i]. x = [airframe; shaping filters]: the airframe states are
+    basis^T [y; y'] in the reduced coordinates of N (q (+) N y, v + N y'), and the gust
+    inputs are H times the shaping-filter states (what the filter-error fit's DAE filter needs)."""
     Phi: np.ndarray
     Q: np.ndarray
     P0: np.ndarray
     C: np.ndarray
+    basis: np.ndarray
+    N: np.ndarray
+    H: np.ndarray
 
     def innovations(self, sigma, E: np.ndarray, R: np.ndarray) -> dict:
         """The Kalman filter over the residuals E (N x channels, NaN = missing) with noise variances R."""
@@ -86,7 +91,8 @@ def dryden_filters(T) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def flight_linearisation(flight: Flight, trim, record_meta: dict, channels, step: float, sensor_effects=()):
     """A, B (state x = [y; y'] of alexcore.mechanics.modes / equilibrium.hpp; the gust inputs) and C, D (the
-    channels from x and from the gusts) about a trim. The specific forces see the gusts directly (D)."""
+    channels from x and from the gusts) about a trim, and the reduced coordinates' basis N. The specific
+    forces see the gusts directly (D)."""
     system, model = flight.system, flight.system.model
     p = flight.parameter_vector()
     lin = _core.linearize(system, p, flight.input_table([0.0, 1.0], [trim.delta_l] * 2, [trim.delta_r] * 2),
@@ -112,14 +118,19 @@ def flight_linearisation(flight: Flight, trim, record_meta: dict, channels, step
     J = np.column_stack([(respond(step * e) - respond(-step * e)) / (2 * step) for e in np.eye(2 * nd + 3)])
     B = np.zeros((2 * nd, 3))
     B[nd:] = J[:nd, 2 * nd:]
-    return A, B, J[nd:, :2 * nd], J[nd:, 2 * nd:]
+    return A, B, J[nd:, :2 * nd], J[nd:, 2 * nd:], N
+
+
+def seen_basis(A, C) -> np.ndarray:
+    """An orthonormal basis of the states that the dynamics or the channels see: the complement of
+    the null space of [A; C] (the position), which is A-invariant, so the rest evolves on its own."""
+    _, s, Vt = np.linalg.svd(np.vstack([A, C]))
+    return Vt[: int(np.sum(s > 1e-9 * s[0]))].T
 
 
 def seen_part(A, B, C, D):
-    """(A, B, C, D) without the states that neither the dynamics nor the channels see (the position:
-    the null space of [A; C], which is A-invariant, so the rest evolves on its own)."""
-    _, s, Vt = np.linalg.svd(np.vstack([A, C]))
-    keep = Vt[: int(np.sum(s > 1e-9 * s[0]))].T
+    """(A, B, C, D) in the states of seen_basis."""
+    keep = seen_basis(A, C)
     return keep.T @ A @ keep, keep.T @ B, C @ keep, D
 
 
@@ -128,7 +139,9 @@ def residual_model(flight: Flight, trim, record_meta: dict, channels, dt: float,
     """The flight dynamics about the trim driven by Dryden gusts, seen in the channels, discretised
     exactly over dt (Van Loan), the unseen states dropped (seen_part). Gusts start stationary, the
     airframe at trim (as the nominal simulation does)."""
-    A, B, C, D = seen_part(*flight_linearisation(flight, trim, record_meta, channels, step, sensor_effects))
+    A, B, C, D, N = flight_linearisation(flight, trim, record_meta, channels, step, sensor_effects)
+    keep = seen_basis(A, C)
+    A, B, C, D = seen_part(A, B, C, D)
     scales = _core.dryden_scales(1.0, flight.altitude(trim))
     Fg, Gg, Hg = dryden_filters(np.asarray(scales["length"]) / trim.airspeed)
     nx, n = len(A), len(A) + len(Fg)
@@ -141,7 +154,7 @@ def residual_model(flight: Flight, trim, record_meta: dict, channels, dt: float,
         Phi = E[n:, n:].T
         Q[i] = Phi @ E[:n, n:]
         P0[i, nx:, nx:] = scipy.linalg.solve_continuous_lyapunov(Fg, -np.outer(Gg[:, i], Gg[:, i]))
-    return ResidualModel(Phi, 0.5 * (Q + Q.transpose(0, 2, 1)), P0, np.hstack([C, D @ Hg]))
+    return ResidualModel(Phi, 0.5 * (Q + Q.transpose(0, 2, 1)), P0, np.hstack([C, D @ Hg]), keep, N, Hg)
 
 
 def heading_turn(psi, channels, E, back: bool = False) -> np.ndarray:

@@ -34,6 +34,7 @@ class FlightFit:
     fitted_values: dict = field(default_factory=dict)
     effects: list = field(default_factory=list)   # the model's effects: {name, side, values} before the fit
     series: list = field(default_factory=list)   # per record: dict(t, delta_l, delta_r, measured, simulated)
+    output_error: "FlightFit | None" = None      # a filter-error fit's start, for comparison
 
     def to_json(self) -> dict:
         r = self.result
@@ -50,6 +51,13 @@ class FlightFit:
                "rank_deficient": bool(r.rank_deficient), "warnings": list(r.warnings),
                "records": self.records, "effects": self.effects,
                "history": [{"iteration": h["iteration"], "cost": float(h["cost"])} for h in r.history]}
+        out["method"] = r.method
+        if r.process_noise:
+            out["process_noise"] = r.process_noise
+        if self.output_error is not None:
+            out["output_error"] = {"parameters": {n: {"value": e.value, "std": e.std}
+                                                  for n, e in self.output_error.result.parameters.items()},
+                                   "cost": float(self.output_error.result.cost)}
         if self.holdout:
             out["holdout"] = self.holdout
         return out
@@ -153,6 +161,34 @@ def holdout_statistics(flight: Flight, records, fitted: dict, channels: list[str
     return out
 
 
+def estimator_options(fitted, channels, recs, theta0, bounds, max_iterations, n_threads):
+    """The estimator's options of a flight fit (data/fitting.toml), with bounds {name: (lo, hi)}
+    (None: open) checked against the start theta0."""
+    cfg = settings("fitting")
+    opts = _core.OutputErrorOptions()
+    opts.parameter_names = fitted
+    opts.output_names = channels
+    set_record_layout(opts, [rec.t for rec in recs])
+    opts.max_iterations = int(max_iterations or cfg["max_iterations"])
+    opts.max_outer_iterations = int(cfg["max_noise_updates"])
+    opts.tolerance = float(cfg["tolerance"])
+    opts.decrement_tolerance = float(cfg["decrement_tolerance"])
+    opts.speculation_decrement = float(cfg["speculation_decrement"])
+    opts.fd_step = float(cfg["fd_step"])
+    opts.n_threads = int(n_threads)
+    lower, upper = np.full(len(fitted), -np.inf), np.full(len(fitted), np.inf)
+    for n, (lo, hi) in (bounds or {}).items():
+        if n not in fitted:
+            raise ValueError(f"bounds given for '{n}', which is not fitted")
+        i = fitted.index(n)
+        if not ((lo is None or lo <= theta0[i]) and (hi is None or theta0[i] <= hi)):
+            raise ValueError(f"bounds of '{n}' exclude its start value {theta0[i]}")
+        lower[i] = -np.inf if lo is None else lo
+        upper[i] = np.inf if hi is None else hi
+    opts.lower, opts.upper = lower, upper
+    return opts
+
+
 def fit_records(records, params="lateral", channels=None, effects=(), holdout=(), bounds=None,
                 start: dict | None = None, max_iterations: int | None = None, progress=True,
                 noise: str = "estimate", n_threads: int | None = None, jacobian: str | None = None) -> FlightFit:
@@ -185,27 +221,7 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     p0 = flight.parameter_vector()
     names = list(flight.system.parameter_names)
     theta0 = np.array([p0[names.index(n)] if n in names else float((start or {}).get(n, 0.0)) for n in fitted])
-    opts = _core.OutputErrorOptions()
-    opts.parameter_names = fitted
-    opts.output_names = channels
-    set_record_layout(opts, [rec.t for rec in recs])
-    opts.max_iterations = int(max_iterations or cfg["max_iterations"])
-    opts.max_outer_iterations = int(cfg["max_noise_updates"])
-    opts.tolerance = float(cfg["tolerance"])
-    opts.decrement_tolerance = float(cfg["decrement_tolerance"])
-    opts.speculation_decrement = float(cfg["speculation_decrement"])
-    opts.fd_step = float(cfg["fd_step"])
-    opts.n_threads = int(n_threads)
-    lower, upper = np.full(len(fitted), -np.inf), np.full(len(fitted), np.inf)
-    for n, (lo, hi) in (bounds or {}).items():
-        if n not in fitted:
-            raise ValueError(f"bounds given for '{n}', which is not fitted")
-        i = fitted.index(n)
-        if not ((lo is None or lo <= theta0[i]) and (hi is None or theta0[i] <= hi)):
-            raise ValueError(f"bounds of '{n}' exclude its start value {theta0[i]}")
-        lower[i] = -np.inf if lo is None else lo
-        upper[i] = np.inf if hi is None else hi
-    opts.lower, opts.upper = lower, upper
+    opts = estimator_options(fitted, channels, recs, theta0, bounds, max_iterations, n_threads)
     if noise == "record":   # R fixed at the records' stated sensor noise: one Levenberg-Marquardt run
         opts.R = np.array([recs[0].noise_std[c] ** 2 for c in channels])
         opts.estimate_R = False

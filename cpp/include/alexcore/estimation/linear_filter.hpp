@@ -7,9 +7,41 @@
 // where the filter runs over thousands of samples for every likelihood evaluation.
 #pragma once
 
+#include <vector>
+
+#include <Eigen/Cholesky>
+
 #include "alexcore/spatial.hpp"
 
 namespace alexcore {
+
+// The filter's covariance recursion alone, one sample at a time. Gains and
+// innovation covariances depend only on the model and on which channels each
+// sample holds, not on the data: the linear filter below runs it beside its
+// state, the DAE filter (flight_filter_simulator.hpp) once per record.
+class CovarianceRecursion {
+ public:
+  // Throws ModelError on inconsistent sizes or a non-positive R.
+  CovarianceRecursion(const MatrixX& Phi, const MatrixX& Q, const MatrixX& C, const VectorX& R, const MatrixX& P0);
+  // The next sample's update with its channels `valid` (the prediction from the
+  // previous sample first, except for the first). Afterwards gain() is
+  // P C_v^T S^-1 (nx x |valid|), innovation_covariance() S and factor() its
+  // Cholesky factor; with no
+  // valid channel only the prediction is made. Throws ModelError naming the
+  // sample when S is not positive definite.
+  void next(const std::vector<Eigen::Index>& valid);
+  const MatrixX& gain() const { return K_; }
+  const MatrixX& innovation_covariance() const { return S_; }
+  const Eigen::LLT<MatrixX>& factor() const { return llt_; }
+  Eigen::Index sample() const { return k_; }
+
+ private:
+  const MatrixX &Phi_, &Q_, &C_;
+  const VectorX& R_;
+  MatrixX P_, PhiP_, PCt_, S_, K_;
+  Eigen::LLT<MatrixX> llt_;
+  Eigen::Index k_ = -1;
+};
 
 struct LinearFilterPass {
   MatrixX innovations;              // N x ny: y_k - C x_k|k-1, NaN where missing
