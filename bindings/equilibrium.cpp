@@ -40,13 +40,15 @@ void bind_equilibrium(nb::module_& m) {
   }, "system"_a, "params"_a, "inputs"_a, "t"_a, "q"_a, "v"_a,
      "The canopy's air data: airspeed V, alpha, beta [rad], qbar, rho, delta_s, delta_a, rates and air velocity va "
      "(canopy axes), wind (world).");
-  m.def("linearize", [](const System& s, const VectorX& p, const InputTable& in, double t, const VectorX& q, const VectorX& v) {
-    const Linearization lin = linearize(s, p, in, t, q, v);
+  m.def("linearize", [](const System& s, const VectorX& p, const InputTable& in, double t, const VectorX& q,
+                        const VectorX& v, const MatrixX& near) {
+    const Linearization lin = linearize(s, p, in, t, q, v, near);
     nb::dict d;
     d["A"] = lin.A; d["N"] = lin.N; d["max_error"] = lin.max_error;
     return d;
-  }, "system"_a, "params"_a, "inputs"_a, "t"_a, "q"_a, "v"_a,
-     "Linearised dynamics x' = A x in reduced coordinates (q = q* (+) N y, v = v* + N y'), Ridders' differences.");
+  }, "system"_a, "params"_a, "inputs"_a, "t"_a, "q"_a, "v"_a, "near"_a = MatrixX(),
+     "Linearised dynamics x' = A x in reduced coordinates (q = q* (+) N y, v = v* + N y'), Ridders' differences; "
+     "near: a basis N should stay closest to (linearisations along a trajectory).");
   m.def("constrained_accelerations", [](const System& s, const VectorX& p, const VectorX& u, double t, const VectorX& q, const VectorX& v) {
     VectorX vd, lam;
     const VectorX z = VectorX::Zero(s.n_aux());  // filters at rest

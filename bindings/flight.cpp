@@ -35,14 +35,16 @@ void bind_flight(nb::module_& m) {
   nb::class_<FlightFilterSimulator, OutputSimulator>(m, "FlightFilterSimulator",
       "One flight record for the filter-error fit: an extended Kalman filter whose prediction is the DAE. "
       "simulate(theta) gives the negated whitened innovations (compare with zero measurements).")
-      .def("__init__", [](FlightFilterSimulator* self, const FlightOutputSimulator& record, const MatrixX& Phi,
-                          const MatrixX& Q, const MatrixX& P0, const MatrixX& C, const VectorX& R, const MatrixX& basis,
-                          const MatrixX& N, const MatrixX& H, std::vector<int> gust_inputs, int vn, int ve,
-                          const VectorX& psi, const MatrixX& measured) {
-        GustFilterModel g{Phi, Q, P0, C, R, basis, N, H, std::move(gust_inputs), vn, ve, psi};
+      .def("__init__", [](FlightFilterSimulator* self, const FlightOutputSimulator& record, std::vector<int> starts,
+                          std::vector<MatrixX> Phi, std::vector<MatrixX> Q, std::vector<MatrixX> C,
+                          std::vector<MatrixX> N, const MatrixX& P0, const VectorX& R, const MatrixX& basis,
+                          const MatrixX& H, std::vector<int> gust_inputs, int vn, int ve, const VectorX& psi,
+                          const MatrixX& measured) {
+        GustFilterModel g{std::move(starts), std::move(Phi), std::move(Q), std::move(C), std::move(N), P0, R, basis,
+                          H, std::move(gust_inputs), vn, ve, psi};
         new (self) FlightFilterSimulator(record.setup(), std::move(g), measured);
-      }, "record"_a, "Phi"_a, "Q"_a, "P0"_a, "C"_a, "R"_a, "basis"_a, "N"_a, "H"_a, "gust_inputs"_a, "vn"_a, "ve"_a,
-         "psi"_a, "measured"_a)
+      }, "record"_a, "starts"_a, "Phi"_a, "Q"_a, "C"_a, "N"_a, "P0"_a, "R"_a, "basis"_a, "H"_a, "gust_inputs"_a,
+         "vn"_a, "ve"_a, "psi"_a, "measured"_a)
       .def("run", [](const FlightFilterSimulator& f, const VectorX& theta) {
         FlightFilterSimulator::Pass p;
         {

@@ -28,7 +28,7 @@ def _filter(rec, sigma, fitted=("Cnr", "Clp")):
     theta = np.array([p0[names.index(n)] for n in fitted])
     (_, M, Y), = simulate_records(flight, [rec], dict(zip(fitted, theta)), CHANNELS)
     model, _, _ = _record_problem(flight, flight.trim(), rec, M, Y, CHANNELS, 1e-5, ())
-    return flight, fitted, theta, M, Y, model, record_filter(flight, rec, fitted, CHANNELS, model, sigma)
+    return flight, fitted, theta, M, Y, model, record_filter(flight, rec, fitted, theta, CHANNELS, sigma)
 
 
 def test_without_process_noise_the_filter_is_output_error(short_turbulent):
@@ -78,12 +78,16 @@ def test_a_malformed_filter_model_is_refused_naming_what(short_turbulent):
     s2 = np.full(3, 0.25)
     Q, P0 = np.tensordot(s2, model.Q, 1), np.tensordot(s2, model.P0, 1)
     R = np.array([rec.noise_std[c] ** 2 for c in CHANNELS])
-    good = dict(record=sim, Phi=model.Phi, Q=Q, P0=P0, C=model.C, R=R, basis=model.basis, N=model.N, H=model.H,
-                gust_inputs=gusts, vn=-1, ve=-1, psi=rec.channel("psi"), measured=M)
+    good = dict(record=sim, starts=[0], Phi=[model.Phi], Q=[Q], C=[model.C], N=[model.N], P0=P0, R=R,
+                basis=model.basis, H=model.H, gust_inputs=gusts, vn=-1, ve=-1, psi=rec.channel("psi"), measured=M)
     _core.FlightFilterSimulator(**good)
     for change, words in [(dict(H=model.H[:2]), "H must be 3"), (dict(measured=M[:-1]), "measurements must be"),
                           (dict(basis=model.basis[:, :-1]), "basis must be"), (dict(R=-R), "R must hold"),
-                          (dict(vn=0), "vn and ve come together"), (dict(C=model.C[:-1]), "C must have")]:
+                          (dict(vn=0), "vn and ve come together"), (dict(C=[model.C[:-1]]), "C must have"),
+                          (dict(starts=[0, 5]), "one Phi, Q, C and N per segment"),
+                          (dict(starts=[3]), "first segment starting at sample 0"),
+                          (dict(starts=[0, len(M)], Phi=[model.Phi] * 2, Q=[Q] * 2, C=[model.C] * 2,
+                                N=[model.N] * 2), "segment starts must increase within the record")]:
         with pytest.raises(ac.ModelError, match=words):
             _core.FlightFilterSimulator(**(good | change))
     with pytest.raises(ac.ModelError, match="theta has the wrong size"):
@@ -97,3 +101,30 @@ def test_the_fit_command_refuses_filter_error_with_the_structure_check(short_tur
                  str(tmp_path / "out")]) == 2
     assert "structure-check runs output-error fits" in capsys.readouterr().err
     assert not (tmp_path / "out" / "fit.json").exists()
+
+
+def test_linearisations_along_the_flight_share_the_trim_coordinates():
+    """linearize(near=N): the reduced coordinates nearest to N. At the trim itself they are N, so the
+    piecewise model at a trim point is the trim's model; in a turn they stay close to N while the
+    basis chosen freely (an SVD's) need not."""
+    from alexcore.diagnosis.turbulence import Point, residual_model, residual_model_along
+    from alexcore.records.sensors import meta_for_channels, record_meta_template
+    flight = Flight.build()
+    trim, p = flight.trim(), flight.parameter_vector()
+    table = flight.input_table([0.0, 1.0], [0.0, 0.0], [0.0, 0.0])
+    base = _core.linearize(flight.system, p, table, 0.0, trim.q, trim.v)
+    same = _core.linearize(flight.system, p, table, 0.0, trim.q, trim.v, near=base["N"])
+    assert np.allclose(same["N"], base["N"], atol=1e-12) and np.allclose(same["A"], base["A"], atol=1e-9)
+    t = np.arange(0.0, 6.0, 0.02)
+    tr = flight.simulate(t, np.where(t > 1.0, 0.15, 0.0), 0.0, x0=trim)
+    table = flight.input_table([0.0, 1.0], [0.15, 0.15], [0.0, 0.0])
+    turn = _core.linearize(flight.system, p, table, 0.0, tr.q[-1], tr.v[-1], near=base["N"])
+    N = turn["N"]
+    assert np.allclose(N.T @ N, np.eye(N.shape[1]), atol=1e-10)
+    assert np.linalg.norm(N - base["N"]) < 0.2
+    with pytest.raises(ac.ModelError, match="basis to stay near"):
+        _core.linearize(flight.system, p, table, 0.0, tr.q[-1], tr.v[-1], near=base["N"][:, :-1])
+    meta = meta_for_channels(record_meta_template(), CHANNELS)
+    one = residual_model(flight, trim, meta, CHANNELS, 0.02, 1e-5)
+    along, = residual_model_along(flight, trim, [Point(trim.q, trim.v, 0.0, 0.0)], meta, CHANNELS, 0.02, 1e-5)
+    assert np.allclose(along.Phi, one.Phi, atol=1e-8) and np.allclose(along.C, one.C, atol=1e-6)

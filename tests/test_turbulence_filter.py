@@ -10,7 +10,7 @@ from alexcore import _core
 from alexcore.diagnosis import CONFIG
 from alexcore.mechanics.flight import Flight
 from alexcore.records.sensors import dryden_psd, record_meta_template
-from alexcore.diagnosis.turbulence import dryden_filters, flight_linearisation, seen_part
+from alexcore.diagnosis.turbulence import dryden_filters, flight_linearisation, seen_basis
 
 
 def reference_filter(Phi, Q, C, R, Y, P0):
@@ -69,7 +69,9 @@ def test_a_steady_gust_along_heading_or_down_carries_the_vehicle_with_the_air():
     the ground velocity changes by the gust, attitude and rates do not (lstsq: the heading is free)."""
     channels = list(CONFIG["channels"])
     flight = Flight.build()
-    A, B, C, D = seen_part(*flight_linearisation(flight, flight.trim(), record_meta_template(), channels, 1e-5)[:4])
+    A, B, C, D, _ = flight_linearisation(flight, flight.trim(), record_meta_template(), channels, 1e-5)
+    keep = seen_basis(A, C)
+    A, B, C = keep.T @ A @ keep, keep.T @ B, C @ keep
     for gust, channel in ((0, "vn"), (2, "vd")):
         x = np.linalg.lstsq(A, -B[:, gust], rcond=None)[0]
         y = dict(zip(channels, C @ x + D[:, gust]))

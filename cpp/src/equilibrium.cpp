@@ -183,7 +183,7 @@ VectorX adjoint_term(const Model& model, const VectorX& v_star, const VectorX& d
 }  // namespace
 
 Linearization linearize(const System& sys, const VectorX& p, const InputTable& inputs, double t,
-                        const VectorX& q, const VectorX& v) {
+                        const VectorX& q, const VectorX& v, const MatrixX& near) {
   const Model& model = sys.model;
   check_configuration(model, q);
   check_velocity(model, v);
@@ -199,6 +199,16 @@ Linearization linearize(const System& sys, const VectorX& p, const InputTable& i
     lin.N = svd.matrixV().rightCols(model.nv - rank);
   } else {
     lin.N = MatrixX::Identity(model.nv, model.nv);
+  }
+  if (near.size() > 0) {
+    if (near.rows() != model.nv || near.cols() != lin.N.cols())
+      throw ModelError("linearize: the basis to stay near must be nv x " + std::to_string(lin.N.cols()) + " (" +
+                       std::to_string(model.nv) + " x " + std::to_string(lin.N.cols()) + ")");
+    // N (N^T near) is near's projection; its polar factor the orthonormal basis closest to near.
+    Eigen::JacobiSVD<MatrixX> svd(lin.N.transpose() * near, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    if (svd.singularValues().minCoeff() < 0.5)
+      throw ModelError("linearize: the basis to stay near is far from this state's constraint manifold");
+    lin.N = lin.N * (svd.matrixU() * svd.matrixV().transpose());
   }
   const MatrixX& N = lin.N;
   const int nd = static_cast<int>(N.cols());

@@ -34,16 +34,24 @@ InputTable rows(const InputTable& in, Eigen::Index lo, Eigen::Index hi) {
 FlightFilterSimulator::FlightFilterSimulator(FlightRecordSetup setup, GustFilterModel model, MatrixX measured)
     : record_(std::move(setup)), m_(std::move(model)), measured_(std::move(measured)) {
   const FlightRecordSetup& s = record_.setup();
-  const Eigen::Index n = m_.Phi.rows(), ng = m_.H.cols(), ny = n_outputs(), N = n_samples();
-  const Eigen::Index nd = m_.N.cols();
+  const Eigen::Index ny = n_outputs(), N = n_samples();
   auto fail = [](const std::string& what) { throw ModelError("filter-error simulator: " + what); };
+  const size_t ns = m_.starts.size();
+  if (ns == 0 || m_.starts[0] != 0 || m_.Phi.size() != ns || m_.Q.size() != ns || m_.C.size() != ns ||
+      m_.N.size() != ns)
+    fail("the model needs one Phi, Q, C and N per segment, the first segment starting at sample 0");
+  for (size_t j = 1; j < ns; ++j)
+    if (m_.starts[j] <= m_.starts[j - 1] || m_.starts[j] >= N) fail("segment starts must increase within the record");
+  const Eigen::Index n = m_.Phi[0].rows(), ng = m_.H.cols(), nd = m_.N[0].cols();
   if (measured_.rows() != N || measured_.cols() != ny)
     fail("the measurements must be " + std::to_string(N) + " x " + std::to_string(ny) + " (samples x channels)");
-  if (m_.C.rows() != ny) fail("C must have one row per channel (" + std::to_string(ny) + ")");
+  for (size_t j = 0; j < ns; ++j) {
+    if (m_.C[j].rows() != ny) fail("C must have one row per channel (" + std::to_string(ny) + ")");
+    if (m_.N[j].rows() != s.system->model.nv || m_.N[j].cols() != nd) fail("every N must be nv x nd");
+  }
   if (m_.H.rows() != 3 || ng > n || m_.gust_inputs.size() != 3) fail("H must be 3 x (shaping-filter states), with three gust inputs");
   for (int c : m_.gust_inputs)
     if (c < 0 || c >= static_cast<int>(s.inputs.names.size())) fail("a gust input column is out of range");
-  if (m_.N.rows() != s.system->model.nv) fail("N must have nv rows");
   if (m_.basis.rows() != 2 * nd || m_.basis.cols() != n - ng) fail("basis must be 2 nd x (airframe states)");
   if (s.inputs.t.size() <= N || !(s.inputs.t.head(N) - s.t_out).isZero(0.0))
     fail("the input table must be sampled at the record's times, and held beyond its end");
@@ -55,16 +63,24 @@ FlightFilterSimulator::FlightFilterSimulator(FlightRecordSetup setup, GustFilter
         fail("vn and ve must be missing together (sample " + std::to_string(k) + ")");
   }
 
-  // The gains along the record's pattern of valid channels, once: they do not depend on theta.
+  // The gains along the record's segments and pattern of valid channels, once: they do not depend on theta.
   auto g = std::make_shared<Gains>();
-  CovarianceRecursion cov(m_.Phi, m_.Q, m_.C, m_.R, m_.P0);
+  CovarianceRecursion cov(m_.Phi[0], m_.Q[0], m_.C[0], m_.R, m_.P0);
+  g->segment.resize(N);
   g->valid.resize(N);
   g->K.resize(N);
   g->W.resize(N);
+  int seg = 0;
   for (Eigen::Index k = 0; k < N; ++k) {
+    if (k > 0) cov.predict();  // with the segment of sample k - 1
+    if (seg + 1 < static_cast<int>(ns) && k == m_.starts[seg + 1]) {
+      ++seg;
+      cov.set_model(m_.Phi[seg], m_.Q[seg], m_.C[seg]);
+    }
+    g->segment[k] = seg;
     for (Eigen::Index j = 0; j < ny; ++j)
       if (std::isfinite(measured_(k, j))) g->valid[k].push_back(j);
-    cov.next(g->valid[k]);
+    cov.update(g->valid[k]);
     if (g->valid[k].empty()) continue;
     g->K[k] = cov.gain();
     g->W[k] = Eigen::SelfAdjointEigenSolver<MatrixX>(cov.innovation_covariance()).operatorInverseSqrt();
@@ -79,11 +95,10 @@ FlightFilterSimulator::Pass FlightFilterSimulator::run(const VectorX& theta) con
   const System& sys = *s.system;
   const Model& model = sys.model;
   const Gains& g = *gains_;
-  const Eigen::Index N = n_samples(), ny = n_outputs(), n = m_.Phi.rows(), ng = m_.H.cols(), na = n - ng;
-  const Eigen::Index nd = m_.N.cols();
+  const Eigen::Index N = n_samples(), ny = n_outputs(), n = m_.Phi[0].rows(), ng = m_.H.cols(), na = n - ng;
+  const Eigen::Index nd = m_.N[0].cols();
   const VectorX p = record_.system_parameters(theta);
   const SensorConfig cfg = record_.sensor_config(theta);
-  const MatrixX Phi_gust = m_.Phi.bottomRightCorner(ng, ng);
   const double delay = sys.actuator ? sys.actuator->delay(p) : 0.0;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   // Every sample restarts IDAS at order 1: from IDAS' own first step (~1e-5 s here) it takes twice
@@ -108,7 +123,7 @@ FlightFilterSimulator::Pass FlightFilterSimulator::run(const VectorX& theta) con
       while (lo > 0 && s.t_out[lo] > s.t_out[k - 1] - delay) --lo;
       InputTable in = rows(s.inputs, lo, k + 1);
       const VectorX u0 = m_.H * gust;
-      gust = Phi_gust * gust;
+      gust = m_.Phi[g.segment[k - 1]].bottomRightCorner(ng, ng) * gust;
       const VectorX u1 = m_.H * gust;
       for (int c = 0; c < 3; ++c) {
         in.u.col(m_.gust_inputs[c]).setConstant(u0[c]);
@@ -154,8 +169,9 @@ FlightFilterSimulator::Pass FlightFilterSimulator::run(const VectorX& theta) con
 
     const VectorX delta = g.K[k] * nu;
     const VectorX dy = m_.basis * delta.head(na);
-    x.q = integrate(model, x.q, m_.N * dy.head(nd));
-    x.v += m_.N * dy.tail(nd);
+    const MatrixX& Nk = m_.N[g.segment[k]];
+    x.q = integrate(model, x.q, Nk * dy.head(nd));
+    x.v += Nk * dy.tail(nd);
     gust += delta.tail(ng);
   }
   pass.neg_log_likelihood += g.half_log_det;

@@ -45,12 +45,17 @@ SteadyState glide_trim(const System& sys, const VectorX& p, const InputTable& in
 // coordinates y: q = q* (+) N y, v = v* + N y'. Returns A (2 ndof square),
 // with x = [y; y'] and x' = A x, and the basis N (nv x ndof). Derivatives by
 // Ridders' extrapolated central differences (error estimate in max_error).
+// (q, v) need not be a steady state: then A is the deviations' dynamics.
+// N is an orthonormal basis of the null space of the constraint Jacobian; with
+// `near` (nv x ndof) given, the one closest to it (its projection onto the
+// null space, orthonormalised), so that linearisations at neighbouring states
+// share their coordinates.
 struct Linearization {
   MatrixX A, N;
   double max_error = 0.0;
 };
 Linearization linearize(const System& sys, const VectorX& p, const InputTable& inputs, double t,
-                        const VectorX& q, const VectorX& v);
+                        const VectorX& q, const VectorX& v, const MatrixX& near = MatrixX());
 
 // Ridders' polynomial extrapolation of central differences of f along a
 // direction: returns df, and the error estimate in err.

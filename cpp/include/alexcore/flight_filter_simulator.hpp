@@ -1,8 +1,8 @@
 // One flight record as the filter-error estimator sees it (docs/estimation.md,
 // "Turbulent records"): an extended Kalman filter whose prediction is the DAE
 // itself, integrated from each sample to the next from the corrected state,
-// and whose gains come from the flight linearised about its trim with Dryden
-// gusts on the gust inputs (GustFilterModel, built in Python by
+// and whose gains come from the flight linearised piecewise along its path
+// with Dryden gusts on the gust inputs (GustFilterModel, built in Python by
 // python/alexcore/diagnosis/turbulence.py at fixed gust intensities).
 //
 // Its outputs are the whitened innovations S_k^-1/2 nu_k, negated: output error
@@ -20,12 +20,16 @@
 namespace alexcore {
 
 struct GustFilterModel {
-  // The linear model over one sample: x_{k+1} = Phi x_k + w (cov Q), e_k = C x_k + v (diag R);
-  // x = [airframe states; shaping-filter states], x_0 ~ N(0, P0).
-  MatrixX Phi, Q, P0, C;
+  // The linear model over one sample, piecewise in time along the flight: segment j holds from
+  // sample starts[j] on (starts[0] = 0), x_{k+1} = Phi[j] x_k + w (cov Q[j]), e_k = C[j] x_k + v
+  // (diag R); x = [airframe states; shaping-filter states], x_0 ~ N(0, P0). The airframe states
+  // are the reduced-coordinate deviation [dy; dy'] = basis x_air in segment j's coordinates
+  // N[j] (nv x nd): q (+) N dy, v + N dy'.
+  std::vector<int> starts;
+  std::vector<MatrixX> Phi, Q, C, N;
+  MatrixX P0;
   VectorX R;
-  MatrixX basis;  // 2 nd x n_airframe: the reduced-coordinate deviation [dy; dy'] of the airframe states
-  MatrixX N;      // nv x nd: q (+) N dy, v + N dy'
+  MatrixX basis;  // 2 nd x n_airframe
   MatrixX H;      // 3 x n_gust: gust_u, gust_v, gust_w (heading axes) from the shaping-filter states
   std::vector<int> gust_inputs;  // the input-table columns of gust_u, gust_v, gust_w
   // Channel positions of vn and ve (-1: not fitted): the model's are in heading axes, so their
@@ -54,7 +58,8 @@ class FlightFilterSimulator : public OutputSimulator {
   Pass run(const VectorX& theta) const;
 
  private:
-  struct Gains {  // per sample: the valid channels, K (n x |valid|), S^-1/2 (|valid| square)
+  struct Gains {  // per sample: its segment, the valid channels, K (n x |valid|), S^-1/2 (|valid| square)
+    std::vector<int> segment;
     std::vector<std::vector<Eigen::Index>> valid;
     std::vector<MatrixX> K, W;
     double half_log_det = 0.0;  // 1/2 sum ln det S_k

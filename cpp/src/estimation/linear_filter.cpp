@@ -10,34 +10,46 @@
 
 namespace alexcore {
 
+namespace {
+void check_model(const MatrixX& Phi, const MatrixX& Q, const MatrixX& C, Eigen::Index nx, Eigen::Index ny) {
+  if (Phi.rows() != nx || Phi.cols() != nx || Q.rows() != nx || Q.cols() != nx)
+    throw ModelError("linear filter: Phi and Q must be " + std::to_string(nx) + " x " + std::to_string(nx));
+  if (C.rows() != ny || C.cols() != nx)
+    throw ModelError("linear filter: C must be " + std::to_string(ny) + " x " + std::to_string(nx));
+}
+}  // namespace
+
 CovarianceRecursion::CovarianceRecursion(const MatrixX& Phi, const MatrixX& Q, const MatrixX& C, const VectorX& R,
                                          const MatrixX& P0)
-    : Phi_(Phi), Q_(Q), C_(C), R_(R), P_(P0) {
+    : Phi_(&Phi), Q_(&Q), C_(&C), R_(R), P_(P0) {
   const Eigen::Index nx = Phi.rows(), ny = C.rows();
-  auto square = [nx](const MatrixX& M, const char* name) {
-    if (M.rows() != nx || M.cols() != nx)
-      throw ModelError(std::string("linear filter: ") + name + " must be " + std::to_string(nx) + " x " +
-                       std::to_string(nx));
-  };
-  if (Phi.cols() != nx) throw ModelError("linear filter: Phi must be square");
-  square(Q, "Q");
-  square(P0, "P0");
-  if (C.cols() != nx) throw ModelError("linear filter: C must have " + std::to_string(nx) + " columns");
+  check_model(Phi, Q, C, nx, ny);
+  if (P0.rows() != nx || P0.cols() != nx)
+    throw ModelError("linear filter: P0 must be " + std::to_string(nx) + " x " + std::to_string(nx));
   if (R.size() != ny || !(R.array() > 0.0).all())
     throw ModelError("linear filter: R must hold one positive variance per output (" + std::to_string(ny) + ")");
 }
 
-void CovarianceRecursion::next(const std::vector<Eigen::Index>& valid) {
-  if (++k_ > 0) {
-    PhiP_.noalias() = Phi_ * P_;
-    P_.noalias() = PhiP_ * Phi_.transpose();
-    P_ += Q_;
-  }
+void CovarianceRecursion::set_model(const MatrixX& Phi, const MatrixX& Q, const MatrixX& C) {
+  check_model(Phi, Q, C, P_.rows(), R_.size());
+  Phi_ = &Phi;
+  Q_ = &Q;
+  C_ = &C;
+}
+
+void CovarianceRecursion::predict() {
+  ++k_;
+  PhiP_.noalias() = *Phi_ * P_;
+  P_.noalias() = PhiP_ * Phi_->transpose();
+  P_ += *Q_;
+}
+
+void CovarianceRecursion::update(const std::vector<Eigen::Index>& valid) {
   if (valid.empty()) {
     K_.resize(P_.rows(), 0);
     return;
   }
-  const MatrixX Cv = C_(valid, Eigen::all);
+  const MatrixX Cv = (*C_)(valid, Eigen::all);
   PCt_.noalias() = P_ * Cv.transpose();
   S_.noalias() = Cv * PCt_;
   S_.diagonal() += R_(valid);
@@ -53,6 +65,7 @@ void CovarianceRecursion::next(const std::vector<Eigen::Index>& valid) {
 
 LinearFilterPass linear_filter_innovations(const MatrixX& Phi, const MatrixX& Q, const MatrixX& C, const VectorX& R,
                                            const MatrixX& Y, const VectorX& x0, const MatrixX& P0) {
+  if (Phi.cols() != Phi.rows()) throw ModelError("linear filter: Phi must be square");
   CovarianceRecursion cov(Phi, Q, C, R, P0);
   const Eigen::Index nx = Phi.rows(), ny = C.rows(), N = Y.rows();
   if (Y.cols() != ny) throw ModelError("linear filter: Y must have " + std::to_string(ny) + " columns");
@@ -66,11 +79,14 @@ LinearFilterPass linear_filter_innovations(const MatrixX& Phi, const MatrixX& Q,
   std::vector<Eigen::Index> valid;
   for (Eigen::Index k = 0; k < N; ++k) {
     check_interrupt();
-    if (k > 0) x = Phi * x;
+    if (k > 0) {
+      x = Phi * x;
+      cov.predict();
+    }
     valid.clear();
     for (Eigen::Index j = 0; j < ny; ++j)
       if (std::isfinite(Y(k, j))) valid.push_back(j);
-    cov.next(valid);
+    cov.update(valid);
     if (valid.empty()) continue;
     const VectorX nu = Y.row(k)(valid).transpose() - C(valid, Eigen::all) * x;
     x += cov.gain() * nu;

@@ -25,7 +25,7 @@ import scipy.linalg
 from scipy.optimize import minimize
 
 from .. import _core
-from ..mechanics.flight import GUSTS, Flight
+from ..mechanics.flight import GUSTS, Flight, heading_of, rotate_heading
 from ..records.sensors import SENSOR_CHANNELS, meta_for_channels, sensor_config
 
 GUST_NAMES = ("u", "v", "w")
@@ -89,14 +89,16 @@ def dryden_filters(T) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return F, G, H
 
 
-def flight_linearisation(flight: Flight, trim, record_meta: dict, channels, step: float, sensor_effects=()):
+def flight_linearisation(flight: Flight, trim, record_meta: dict, channels, step: float, sensor_effects=(),
+                         near=None):
     """A, B (state x = [y; y'] of alexcore.mechanics.modes / equilibrium.hpp; the gust inputs) and C, D (the
-    channels from x and from the gusts) about a trim, and the reduced coordinates' basis N. The specific
+    channels from x and from the gusts) about a trim, or any state with its strokes (q, v, delta_l,
+    delta_r), and the reduced coordinates' basis N (the one nearest to `near` if given). The specific
     forces see the gusts directly (D)."""
     system, model = flight.system, flight.system.model
     p = flight.parameter_vector()
     lin = _core.linearize(system, p, flight.input_table([0.0, 1.0], [trim.delta_l] * 2, [trim.delta_r] * 2),
-                          0.0, trim.q, trim.v)
+                          0.0, trim.q, trim.v, near if near is not None else np.zeros((0, 0)))
     A, N = lin["A"], lin["N"]
     nd = N.shape[1]
     names = list(system.input_names)
@@ -128,33 +130,72 @@ def seen_basis(A, C) -> np.ndarray:
     return Vt[: int(np.sum(s > 1e-9 * s[0]))].T
 
 
-def seen_part(A, B, C, D):
-    """(A, B, C, D) in the states of seen_basis."""
-    keep = seen_basis(A, C)
-    return keep.T @ A @ keep, keep.T @ B, C @ keep, D
-
-
-def residual_model(flight: Flight, trim, record_meta: dict, channels, dt: float, step: float,
-                   sensor_effects=()) -> ResidualModel:
-    """The flight dynamics about the trim driven by Dryden gusts, seen in the channels, discretised
-    exactly over dt (Van Loan), the unseen states dropped (seen_part). Gusts start stationary, the
-    airframe at trim (as the nominal simulation does)."""
-    A, B, C, D, N = flight_linearisation(flight, trim, record_meta, channels, step, sensor_effects)
-    keep = seen_basis(A, C)
-    A, B, C, D = seen_part(A, B, C, D)
-    scales = _core.dryden_scales(1.0, flight.altitude(trim))
-    Fg, Gg, Hg = dryden_filters(np.asarray(scales["length"]) / trim.airspeed)
+def _discretised(A, B, C, D, keep, shaping, dt):
+    """Phi, Q (one per gust component at unit intensity) and C of the airframe states keep^T x with the
+    shaping filters (F, G, H) over dt, exactly (Van Loan)."""
+    Fg, Gg, Hg = shaping
+    A, B, C = keep.T @ A @ keep, keep.T @ B, C @ keep
     nx, n = len(A), len(A) + len(Fg)
     F = np.block([[A, B @ Hg], [np.zeros((len(Fg), nx)), Fg]])
-    Q, P0 = np.zeros((3, n, n)), np.zeros((3, n, n))
+    Q = np.zeros((3, n, n))
     for i in range(3):
         Gi = np.zeros(n)
         Gi[nx:] = Gg[:, i]
         E = scipy.linalg.expm(np.block([[-F, np.outer(Gi, Gi)], [np.zeros((n, n)), F.T]]) * dt)
         Phi = E[n:, n:].T
         Q[i] = Phi @ E[:n, n:]
-        P0[i, nx:, nx:] = scipy.linalg.solve_continuous_lyapunov(Fg, -np.outer(Gg[:, i], Gg[:, i]))
-    return ResidualModel(Phi, 0.5 * (Q + Q.transpose(0, 2, 1)), P0, np.hstack([C, D @ Hg]), keep, N, Hg)
+    return Phi, 0.5 * (Q + Q.transpose(0, 2, 1)), np.hstack([C, D @ Hg])
+
+
+def _shaping(flight: Flight, trim):
+    scales = _core.dryden_scales(1.0, flight.altitude(trim))
+    return dryden_filters(np.asarray(scales["length"]) / trim.airspeed)
+
+
+def residual_model(flight: Flight, trim, record_meta: dict, channels, dt: float, step: float,
+                   sensor_effects=()) -> ResidualModel:
+    """The flight dynamics about the trim driven by Dryden gusts, seen in the channels, discretised
+    exactly over dt (Van Loan), the unseen states dropped (seen_basis). Gusts start stationary, the
+    airframe at trim (as the nominal simulation does)."""
+    A, B, C, D, N = flight_linearisation(flight, trim, record_meta, channels, step, sensor_effects)
+    keep = seen_basis(A, C)
+    shaping = _shaping(flight, trim)
+    Phi, Q, Cx = _discretised(A, B, C, D, keep, shaping, dt)
+    n, nx = len(Phi), keep.shape[1]
+    P0 = np.zeros((3, n, n))
+    for i in range(3):
+        P0[i, nx:, nx:] = scipy.linalg.solve_continuous_lyapunov(shaping[0], -np.outer(shaping[1][:, i],
+                                                                                        shaping[1][:, i]))
+    return ResidualModel(Phi, Q, P0, Cx, keep, N, shaping[2])
+
+
+def residual_model_along(flight: Flight, trim, points, record_meta: dict, channels, dt: float, step: float,
+                         sensor_effects=()) -> list[ResidualModel]:
+    """The residual model piecewise along a flight: the trim's (its P0, seen states and gust filters),
+    linearised again at each of `points` (q, v, delta_l, delta_r: states of the flight and their strokes),
+    each turned to heading 0 (the dynamics do not depend on the heading, vn and ve then come in heading
+    axes), in the reduced coordinates nearest to the trim's. About the trim the model holds in a straight
+    glide only: in card A's turns the yaw rate's innovations grew to 3-4 times their predicted size
+    (docs/estimation.md, "Turbulent records")."""
+    base = residual_model(flight, trim, record_meta, channels, dt, step, sensor_effects)
+    shaping = _shaping(flight, trim)
+    out = []
+    for pt in points:
+        q = rotate_heading(pt.q, -heading_of(pt.q))
+        A, B, C, D, N = flight_linearisation(flight, Point(q, pt.v, pt.delta_l, pt.delta_r), record_meta, channels,
+                                             step, sensor_effects, near=base.N)
+        Phi, Q, Cx = _discretised(A, B, C, D, base.basis, shaping, dt)
+        out.append(ResidualModel(Phi, Q, base.P0, Cx, base.basis, N, base.H))
+    return out
+
+
+@dataclass
+class Point:
+    """A state of the flight and its strokes, to linearise at."""
+    q: np.ndarray
+    v: np.ndarray
+    delta_l: float
+    delta_r: float
 
 
 def heading_turn(psi, channels, E, back: bool = False) -> np.ndarray:

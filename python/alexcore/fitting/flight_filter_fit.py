@@ -5,9 +5,10 @@ the DAE itself (C++ FlightFilterSimulator), with process noise on the gust input
 1. An output-error fit: the start, and residuals to size the gusts on.
 2. The gust intensities by maximum likelihood on those residuals, through the diagnosis' gust
    model (the flight linearised about its trim, Dryden gusts; diagnosis/turbulence.py).
-3. The filter's gains from the same model at those intensities, once; the parameters by the
-   output-error estimator on the filter's whitened innovations (their Jacobian by differences over
-   simulator clones), which at fixed gains is the filter-error likelihood.
+3. The filter's gains from that model at those intensities, linearised again along the start's
+   simulation, once; the parameters by the output-error estimator on the filter's whitened
+   innovations (their Jacobian by differences over simulator clones), which at fixed gains is the
+   filter-error likelihood.
 """
 from __future__ import annotations
 
@@ -15,29 +16,41 @@ import numpy as np
 
 from .. import _core
 from ..config import settings
-from ..diagnosis.turbulence import GUST_NAMES, _record_problem, fit_gust_intensities
+from ..diagnosis.turbulence import GUST_NAMES, Point, _record_problem, fit_gust_intensities, residual_model_along
 from ..mechanics.effects import parse_effects
 from ..mechanics.flight import GUSTS, Flight
 from ..parallel import available_cores
 from ..progress import say
 from ..records.record import check_distinct
+from ..records.sensors import meta_for_channels
 from .estimation import _result
 from .flight_fit import (SENSOR_PARAMETERS, FlightFit, _Outputs, _progress, _records, estimator_options, fit_records,
                          holdout_statistics, record_simulator, simulate_records)
 
 
-def record_filter(flight: Flight, record, fitted: list[str], channels: list[str], model, sigma, effects=()):
-    """The C++ filter of one record: its deterministic simulator (record_simulator) with the gust
-    model `model` (diagnosis.turbulence.ResidualModel) at intensities sigma."""
-    M = np.column_stack([record.channel(c) for c in channels])
+def record_filter(flight: Flight, record, fitted: list[str], theta, channels: list[str], sigma, effects=()):
+    """The C++ filter of one record: its deterministic simulator (record_simulator) and the gust model at
+    intensities sigma, linearised along the record's simulation at theta every
+    [filter_error] linearisation_interval_s (diagnosis.turbulence.residual_model_along)."""
+    sim = record_simulator(flight, record, fitted, channels, effects, jacobian="differences")
+    sim.simulate(np.asarray(theta, float))
+    tr = sim.trajectory()
+    dt = 1.0 / float(record.rate_hz)
+    every = max(1, round(float(settings("fitting")["filter_error"]["linearisation_interval_s"]) / dt))
+    starts = list(range(0, len(record.t), every))
+    dl, dr = record.channel("delta_l"), record.channel("delta_r")
+    step = float(settings("diagnosis")["candidates"]["turbulence"]["difference_step"])
+    models = residual_model_along(flight, flight.trim(), [Point(tr.q[k], tr.v[k], dl[k], dr[k]) for k in starts],
+                                  meta_for_channels(record.meta, channels), channels, dt, step, effects)
     s2 = np.asarray(sigma, float) ** 2
     names = list(flight.system.input_names)
     vn, ve = (channels.index("vn"), channels.index("ve")) if "vn" in channels else (-1, -1)
     return _core.FlightFilterSimulator(
-        record_simulator(flight, record, fitted, channels, effects, jacobian="differences"),
-        model.Phi, np.tensordot(s2, model.Q, 1), np.tensordot(s2, model.P0, 1), model.C,
-        np.array([record.noise_std[c] ** 2 for c in channels]), model.basis, model.N, model.H,
-        [names.index(g) for g in GUSTS], vn, ve, record.channel("psi"), M)
+        sim, starts, [m.Phi for m in models], [np.tensordot(s2, m.Q, 1) for m in models], [m.C for m in models],
+        [m.N for m in models], np.tensordot(s2, models[0].P0, 1),
+        np.array([record.noise_std[c] ** 2 for c in channels]), models[0].basis, models[0].H,
+        [names.index(g) for g in GUSTS], vn, ve, record.channel("psi"),
+        np.column_stack([record.channel(c) for c in channels]))
 
 
 def fit_records_filter_error(records, params="lateral", channels=None, effects=(), holdout=(), bounds=None,
@@ -68,8 +81,7 @@ def fit_records_filter_error(records, params="lateral", channels=None, effects=(
 
     say("[filter error] 3/3 parameters by the DAE filter's innovations")
     theta0 = np.array([values[n] for n in fitted])
-    filters = [record_filter(flight, rec, fitted, channels, model, sigma, effects)
-               for rec, (model, _, _) in zip(recs, problems)]
+    filters = [record_filter(flight, rec, fitted, theta0, channels, sigma, effects) for rec in recs]
     stacked = _core.StackedSimulator(len(fitted))
     for f in filters:
         stacked.add_record(f, list(range(len(fitted))))
@@ -79,6 +91,7 @@ def fit_records_filter_error(records, params="lateral", channels=None, effects=(
                              available_cores() if n_threads is None else n_threads)
     opts.R = np.ones(len(channels))   # the outputs are whitened
     opts.estimate_R = False
+    opts.max_outer_iterations = 1     # no noise updates: each would restart Levenberg-Marquardt's trust region
     res = _core.estimate_output_error(stacked, W, theta0, opts, _progress if progress is True else (progress or None))
     theta = np.asarray(res.theta)
     passes = [f.run(theta) for f in filters]

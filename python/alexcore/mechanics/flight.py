@@ -202,7 +202,7 @@ class Flight:
         v0 = np.zeros(m.nv)
         v0[:3] = [9.6, 0.0, 4.8]
         st = _core.glide_trim(self.system, p, inputs, q0, v0)
-        q = _rotate_heading(st.q, heading - _heading(st.q))
+        q = rotate_heading(st.q, heading - heading_of(st.q))
         return self._trim_report(q, st.v, p, inputs, delta_l, delta_r)
 
     def _trim_report(self, q, v, p, inputs, delta_l, delta_r) -> TrimState:
@@ -236,12 +236,13 @@ class Flight:
         return self.description.simulate(t, inputs, q0, v0, params=p, system=self.system, **options)
 
 
-def _heading(q) -> float:
+def heading_of(q) -> float:
+    """The root body's heading [rad] in a configuration."""
     x, y, z, w = q[3:7]
     return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
-def _rotate_heading(q, dpsi: float) -> np.ndarray:
+def rotate_heading(q, dpsi: float) -> np.ndarray:
     """The whole system turned about the world vertical through the capsule CG."""
     q = np.array(q, float)
     c, s = math.cos(dpsi / 2), math.sin(dpsi / 2)

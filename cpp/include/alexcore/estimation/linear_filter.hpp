@@ -3,7 +3,7 @@
 // x_0 ~ N(x0, P0). Time-varying gain (the covariance recursion runs in full), so
 // missing samples (NaN) are simply left out: a sample updates with its valid
 // channels only, and one without any is a pure prediction. For the diagnosis'
-// filter-error judgement of turbulence (python/alexcore/turbulence_filter.py),
+// filter-error judgement of turbulence (python/alexcore/diagnosis/turbulence.py),
 // where the filter runs over thousands of samples for every likelihood evaluation.
 #pragma once
 
@@ -21,26 +21,28 @@ namespace alexcore {
 // state, the DAE filter (flight_filter_simulator.hpp) once per record.
 class CovarianceRecursion {
  public:
-  // Throws ModelError on inconsistent sizes or a non-positive R.
+  // Throws ModelError on inconsistent sizes or a non-positive R. The matrices
+  // are referenced, not copied: they must outlive the recursion.
   CovarianceRecursion(const MatrixX& Phi, const MatrixX& Q, const MatrixX& C, const VectorX& R, const MatrixX& P0);
-  // The next sample's update with its channels `valid` (the prediction from the
-  // previous sample first, except for the first). Afterwards gain() is
+  // A time-varying model: the matrices from here on (the sizes of the first).
+  void set_model(const MatrixX& Phi, const MatrixX& Q, const MatrixX& C);
+  // One sample on: P <- Phi P Phi^T + Q.
+  void predict();
+  // The sample's update with its channels `valid`. Afterwards gain() is
   // P C_v^T S^-1 (nx x |valid|), innovation_covariance() S and factor() its
-  // Cholesky factor; with no
-  // valid channel only the prediction is made. Throws ModelError naming the
-  // sample when S is not positive definite.
-  void next(const std::vector<Eigen::Index>& valid);
+  // Cholesky factor; with no valid channel nothing changes. Throws ModelError
+  // naming the sample (the number of predictions so far) when S is not positive definite.
+  void update(const std::vector<Eigen::Index>& valid);
   const MatrixX& gain() const { return K_; }
   const MatrixX& innovation_covariance() const { return S_; }
   const Eigen::LLT<MatrixX>& factor() const { return llt_; }
-  Eigen::Index sample() const { return k_; }
 
  private:
-  const MatrixX &Phi_, &Q_, &C_;
+  const MatrixX *Phi_, *Q_, *C_;
   const VectorX& R_;
   MatrixX P_, PhiP_, PCt_, S_, K_;
   Eigen::LLT<MatrixX> llt_;
-  Eigen::Index k_ = -1;
+  Eigen::Index k_ = 0;
 };
 
 struct LinearFilterPass {
