@@ -128,3 +128,21 @@ def test_linearisations_along_the_flight_share_the_trim_coordinates():
     one = residual_model(flight, trim, meta, CHANNELS, 0.02, 1e-5)
     along, = residual_model_along(flight, trim, [Point(trim.q, trim.v, 0.0, 0.0)], meta, CHANNELS, 0.02, 1e-5)
     assert np.allclose(along.Phi, one.Phi, atol=1e-8) and np.allclose(along.C, one.C, atol=1e-6)
+
+
+def test_the_fit_command_fits_by_filter_error_beside_output_error(short_turbulent, tmp_path):
+    """alexcore fit --method filter-error on 30 s of light turbulence: fit.json holds both fits and
+    the gust intensities; the filter error's Cnr is within 3 of its std of the truth (alexcore's
+    nominal value) with a tighter bound than output error's, whose residuals carry the gusts."""
+    import json
+    from alexcore.cli import main
+    ac.write_record(short_turbulent, tmp_path / "rec")
+    assert main(["fit", str(tmp_path / "rec"), "--params", "Cnr", "--method", "filter-error", "--out",
+                 str(tmp_path / "out")]) == 0
+    js = json.loads((tmp_path / "out" / "fit.json").read_text())
+    assert js["method"] == "filter-error" and (tmp_path / "out" / "fit.png").exists()
+    assert set(js["process_noise"]) == {"sigma_u_ms", "sigma_v_ms", "sigma_w_ms"}
+    truth = Flight.build().parameters["Cnr"]
+    fe, oe = js["parameters"]["Cnr"], js["output_error"]["parameters"]["Cnr"]
+    assert abs(fe["value"] - truth) < 3 * fe["std"], (fe, truth)
+    assert fe["std"] < 0.5 * oe["std"], (fe, oe)

@@ -12,6 +12,8 @@ the DAE itself (C++ FlightFilterSimulator), with process noise on the gust input
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from .. import _core
@@ -97,9 +99,11 @@ def fit_records_filter_error(records, params="lateral", channels=None, effects=(
     passes = [f.run(theta) for f in filters]
     residuals = np.vstack([p["whitened"] for p in passes])
     predicted = np.vstack([p["predicted"] for p in passes])
-    noise = {f"sigma_{g}_ms": {"value": float(s), "std": float(d)} for g, s, d in zip(GUST_NAMES, sigma, sigma_std)}
+    noise = {f"sigma_{g}_ms": float(s) for g, s in zip(GUST_NAMES, sigma)}
     result = _result("filter-error", _Outputs(channels), fitted, res, residuals, predicted, noise)
     result.cost = float(sum(p["neg_log_likelihood"] for p in passes))
+    # The channels' statistics are of whitened innovations against zero: a Theil coefficient means nothing there.
+    result.channels = {c: dataclasses.replace(st, theil=float("nan")) for c, st in result.channels.items()}
     limit = float(settings("fitting")["filter_error"]["max_innovation_ratio"])
     ratio = np.nanmean(residuals ** 2, axis=0)
     if np.any(ratio > limit):
@@ -112,7 +116,8 @@ def fit_records_filter_error(records, params="lateral", channels=None, effects=(
         say("[filter error] warning: " + result.warnings[-1])
     fit = FlightFit(result, channels, fitted, [str(r.source or r.name) for r in recs],
                     fitted_values={n: float(v) for n, v in zip(fitted, theta)}, effects=oe.effects,
-                    output_error=oe)
+                    output_error=oe,
+                    process_noise_std={f"sigma_{g}_ms": float(d) for g, d in zip(GUST_NAMES, sigma_std)})
     for rec, p in zip(recs, passes):
         fit.series.append(dict(t=rec.t, delta_l=rec.channel("delta_l"), delta_r=rec.channel("delta_r"),
                                measured=np.column_stack([rec.channel(c) for c in channels]),

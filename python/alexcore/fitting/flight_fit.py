@@ -35,6 +35,7 @@ class FlightFit:
     effects: list = field(default_factory=list)   # the model's effects: {name, side, values} before the fit
     series: list = field(default_factory=list)   # per record: dict(t, delta_l, delta_r, measured, simulated)
     output_error: "FlightFit | None" = None      # a filter-error fit's start, for comparison
+    process_noise_std: dict = field(default_factory=dict)   # a filter-error fit's: std of its process noise
 
     def to_json(self) -> dict:
         r = self.result
@@ -53,7 +54,8 @@ class FlightFit:
                "history": [{"iteration": h["iteration"], "cost": float(h["cost"])} for h in r.history]}
         out["method"] = r.method
         if r.process_noise:
-            out["process_noise"] = r.process_noise
+            out["process_noise"] = {n: {"value": float(v), "std": self.process_noise_std.get(n)}
+                                    for n, v in r.process_noise.items()}
         if self.output_error is not None:
             out["output_error"] = {"parameters": {n: {"value": e.value, "std": e.std}
                                                   for n, e in self.output_error.result.parameters.items()},
