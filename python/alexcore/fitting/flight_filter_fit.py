@@ -89,7 +89,8 @@ def fit_records_filter_error(records, params="lateral", channels=None, effects=(
         stacked.add_record(f, list(range(len(fitted))))
     W = np.vstack([np.where(np.isnan(np.column_stack([rec.channel(c) for c in channels])), np.nan, 0.0)
                    for rec in recs])
-    opts = estimator_options(fitted, channels, recs, theta0, bounds, max_iterations,
+    opts = estimator_options(fitted, channels, recs, theta0, bounds,
+                             max_iterations or settings("fitting")["filter_error"]["max_iterations"],
                              available_cores() if n_threads is None else n_threads)
     opts.R = np.ones(len(channels))   # the outputs are whitened
     opts.estimate_R = False
