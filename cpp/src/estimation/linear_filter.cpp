@@ -65,7 +65,6 @@ void CovarianceRecursion::update(const std::vector<Eigen::Index>& valid) {
 
 LinearFilterPass linear_filter_innovations(const MatrixX& Phi, const MatrixX& Q, const MatrixX& C, const VectorX& R,
                                            const MatrixX& Y, const VectorX& x0, const MatrixX& P0) {
-  if (Phi.cols() != Phi.rows()) throw ModelError("linear filter: Phi must be square");
   CovarianceRecursion cov(Phi, Q, C, R, P0);
   const Eigen::Index nx = Phi.rows(), ny = C.rows(), N = Y.rows();
   if (Y.cols() != ny) throw ModelError("linear filter: Y must have " + std::to_string(ny) + " columns");

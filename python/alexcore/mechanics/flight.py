@@ -236,10 +236,11 @@ class Flight:
         return self.description.simulate(t, inputs, q0, v0, params=p, system=self.system, **options)
 
 
-def heading_of(q) -> float:
-    """The root body's heading [rad] in a configuration."""
-    x, y, z, w = q[3:7]
-    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+def heading_of(q):
+    """The root body's (the capsule's free joint: position, then quaternion x, y, z, w) heading [rad]
+    in a configuration, or per row of a trajectory's q."""
+    x, y, z, w = np.moveaxis(np.asarray(q, float)[..., 3:7], -1, 0)
+    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
 def rotate_heading(q, dpsi: float) -> np.ndarray:

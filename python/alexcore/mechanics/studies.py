@@ -46,12 +46,6 @@ class Run:
     error: str | None = None
 
 
-def capsule_heading(q: np.ndarray) -> np.ndarray:
-    """Heading psi [rad] of the root body (the capsule's free joint: position, then quaternion x, y, z, w)."""
-    x, y, z, w = np.asarray(q, float)[:, 3:7].T
-    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-
-
 def relative_motion_of(description, q: np.ndarray) -> dict:
     """xm, ym, psi_rel as p_rel = R_cap^T (p_canopy_cg - p_capsule), R_rel = R_cap^T R_canopy (the sheet's
     section 4, without the trim offset), for each row of q. Coordinates of the rigid (locked) system,
@@ -79,7 +73,7 @@ def relative_motion_of(description, q: np.ndarray) -> dict:
 def fly(job: dict) -> Run:
     """One study flight (runs in a worker process): Flight.build with the job's overrides, trim,
     the card's strokes. A failure (no trim, a diverging flight) comes back as Run.error."""
-    from .flight import Flight
+    from .flight import Flight, heading_of
     started = time.perf_counter()
     card = load_card(job["card"])
     t = np.arange(int(round(card.duration_s * settings("studies")["rate_hz"])) + 1) / settings("studies")["rate_hz"]
@@ -89,7 +83,7 @@ def fly(job: dict) -> Run:
         trim = flight.trim(delta_l=float(dl[0]), delta_r=float(dr[0]))
         traj = flight.simulate(t, dl, dr, x0=trim, seed=0)
         rel = relative_motion_of(flight.description, traj.q)
-        psi = capsule_heading(traj.q)
+        psi = heading_of(traj.q)
     except (ValueError, RuntimeError) as e:   # ModelError, SimulationError
         nan = np.full(t.size, np.nan)
         return Run(job["label"], t, {c: nan for c in settings("studies")["channels"]}, nan, nan,
