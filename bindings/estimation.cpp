@@ -237,12 +237,14 @@ void bind_estimation(nb::module_& m) {
     return estimate_filter_error(system, record, Y, p, x0, free_parameters, options, cb);
   }, "system"_a, "t"_a, "U"_a, "Y_measured"_a, "p"_a, "x0"_a, "free_parameters"_a, "options"_a,
         "progress"_a = nb::none(), "Filter-error (extended Kalman filter) maximum-likelihood fit.");
-  m.def("linear_filter_innovations", [](const MatrixX& Phi, const MatrixX& Q, const MatrixX& C, const VectorX& R,
-                                        const MatrixX& Y, const VectorX& x0, const MatrixX& P0) {
+  m.def("linear_filter_innovations", [](std::vector<int> starts, std::vector<MatrixX> Phi, std::vector<MatrixX> Q,
+                                        std::vector<MatrixX> C, const VectorX& R, const MatrixX& Y, const VectorX& x0,
+                                        const MatrixX& P0) {
+    const PiecewiseLinearModel model{std::move(starts), std::move(Phi), std::move(Q), std::move(C)};
     LinearFilterPass pass;
     {
       nb::gil_scoped_release release;
-      pass = linear_filter_innovations(Phi, Q, C, R, Y, x0, P0);
+      pass = linear_filter_innovations(model, R, Y, x0, P0);
     }
     nb::dict d;
     d["innovations"] = pass.innovations;
@@ -250,8 +252,9 @@ void bind_estimation(nb::module_& m) {
     d["neg_log_likelihood"] = pass.neg_log_likelihood;
     d["n_valid"] = pass.n_valid;
     return d;
-  }, "Phi"_a, "Q"_a, "C"_a, "R"_a, "Y"_a, "x0"_a, "P0"_a,
-        "Linear time-invariant Kalman filter over Y (NaN = missing): dict innovations, innovation_variance "
+  }, "starts"_a, "Phi"_a, "Q"_a, "C"_a, "R"_a, "Y"_a, "x0"_a, "P0"_a,
+        "Linear Kalman filter over Y (NaN = missing), its model piecewise in time (segment j: Phi[j], Q[j], "
+        "C[j] from sample starts[j] on; one segment: time-invariant): dict innovations, innovation_variance "
         "(diagonal of S), neg_log_likelihood, n_valid.");
   m.def("channel_statistics", &channel_statistics, "residual"_a, "measured"_a, "model"_a, "max_lag"_a = 20,
         "RMS, Theil, autocorrelation and Ljung-Box whiteness of one channel's residuals (NaN = missing).");

@@ -40,7 +40,7 @@ void bind_flight(nb::module_& m) {
                           std::vector<MatrixX> N, const MatrixX& P0, const VectorX& R, const MatrixX& basis,
                           const MatrixX& H, std::vector<int> gust_inputs, int vn, int ve, const VectorX& psi,
                           const MatrixX& measured) {
-        GustFilterModel g{std::move(starts), std::move(Phi), std::move(Q), std::move(C), std::move(N), P0, R, basis,
+        GustFilterModel g{{std::move(starts), std::move(Phi), std::move(Q), std::move(C)}, std::move(N), P0, R, basis,
                           H, std::move(gust_inputs), vn, ve, psi};
         new (self) FlightFilterSimulator(record.setup(), std::move(g), measured);
       }, "record"_a, "starts"_a, "Phi"_a, "Q"_a, "C"_a, "N"_a, "P0"_a, "R"_a, "basis"_a, "H"_a, "gust_inputs"_a,

@@ -101,10 +101,9 @@ def test_verdict_names_the_true_effects_and_nothing_else(name, no_truth):
     assert abs(v["shrink"] - (1 - v["remaining_cost"] / report["baseline"]["holdout_cost"])) < 1e-12
     if expected:
         assert v["shrink"] > 0.5
-        if expected != ["turbulence"]:
-            assert not v["unexplained"], v["remaining_gap"]
-        else:   # the innovations of the gust filter linearised about straight flight are not quite white
-            assert v["remaining_gap"]["ratio"] < 1.5
+        # With turbulence the gust filter's innovations are not white, but no more coloured than in
+        # the flights the model makes itself (remaining_gap's reference_ratios).
+        assert not v["unexplained"], v["remaining_gap"]
         first = v["effects"][0]
         if first["effect"] == "steady_wind" and name == "steady_wind":   # 4 m/s from 270 deg: blowing east
             wind = first["params"]

@@ -49,6 +49,26 @@ def test_a_slow_misfit_is_a_gap_above_the_floor():
     assert gap["significant"] and gap["ratio_lower"] > 1.2
 
 
+def test_a_reference_of_the_models_own_flights_is_asked_only_for_a_gap_and_can_explain_it():
+    """With process noise in the model its filter's innovations are coloured even when the model is
+    right: the gap stands only above every ratio of the model's own flights, and those flights (the
+    costly part) are flown only when the gap is otherwise significant."""
+    rec = record(6000, 1.0)
+    e = np.random.default_rng(2).normal(0, 1.0, 6000) + 0.8 * np.sin(2 * np.pi * 0.05 * rec.t)
+    runs = runs_of(rec, e)
+    args = (st.blocks(runs, ["p"]), st.z2(runs, ["p"]), st.noise_floor(runs, ["p"]))
+    ratio = st.remaining_gap(*args, np.random.default_rng(0))["ratio"]
+    asked = []
+    for ref, significant in [([1.0, 1.05], True), ([1.1, ratio + 0.1, 1.2], False), ([], True)]:
+        gap = st.remaining_gap(*args, np.random.default_rng(0), lambda r=ref: asked.append(r) or r)
+        assert gap["significant"] is significant and gap["reference_ratios"] == ref
+    assert len(asked) == 3
+    white = runs_of(rec, np.random.default_rng(3).normal(0, 1.0, 6000))
+    gap = st.remaining_gap(st.blocks(white, ["p"]), st.z2(white, ["p"]), st.noise_floor(white, ["p"]),
+                           np.random.default_rng(0), lambda: asked.append("white") or [])
+    assert not gap["significant"] and "white" not in asked and "reference_ratios" not in gap
+
+
 def test_blocks_follow_the_maneuvers_or_the_residuals_colour():
     rec = record(6000, 1.0, maneuvers=[(0, 30), (30, 80), (80, 119.9)])
     e = np.random.default_rng(3).normal(0, 1.0, 6000)

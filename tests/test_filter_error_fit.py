@@ -27,8 +27,8 @@ def _filter(rec, sigma, fitted=("Cnr", "Clp")):
     p0, names = flight.parameter_vector(), list(flight.system.parameter_names)
     theta = np.array([p0[names.index(n)] for n in fitted])
     (_, M, Y), = simulate_records(flight, [rec], dict(zip(fitted, theta)), CHANNELS)
-    model, _, _ = _record_problem(flight, flight.trim(), rec, M, Y, CHANNELS, 1e-5, ())
-    return flight, fitted, theta, M, Y, model, record_filter(flight, rec, fitted, theta, CHANNELS, sigma)
+    model, _, _ = _record_problem(flight, rec, M, Y, CHANNELS, ())
+    return flight, fitted, theta, M, Y, model, record_filter(flight, rec, fitted, CHANNELS, sigma, model)
 
 
 def test_without_process_noise_the_filter_is_output_error(short_turbulent):
@@ -76,18 +76,20 @@ def test_a_malformed_filter_model_is_refused_naming_what(short_turbulent):
     names = list(flight.system.input_names)
     gusts = [names.index(g) for g in ("gust_u", "gust_v", "gust_w")]
     s2 = np.full(3, 0.25)
-    Q, P0 = np.tensordot(s2, model.Q, 1), np.tensordot(s2, model.P0, 1)
+    Q, P0 = np.tensordot(s2, model.Q[0], 1), np.tensordot(s2, model.P0, 1)
     R = np.array([rec.noise_std[c] ** 2 for c in CHANNELS])
-    good = dict(record=sim, starts=[0], Phi=[model.Phi], Q=[Q], C=[model.C], N=[model.N], P0=P0, R=R,
+    good = dict(record=sim, starts=[0], Phi=model.Phi[:1], Q=[Q], C=model.C[:1], N=model.N[:1], P0=P0, R=R,
                 basis=model.basis, H=model.H, gust_inputs=gusts, vn=-1, ve=-1, psi=rec.channel("psi"), measured=M)
     _core.FlightFilterSimulator(**good)
     for change, words in [(dict(H=model.H[:2]), "H must be 3"), (dict(measured=M[:-1]), "measurements must be"),
                           (dict(basis=model.basis[:, :-1]), "basis must be"), (dict(R=-R), "R must hold"),
-                          (dict(vn=0), "vn and ve come together"), (dict(C=[model.C[:-1]]), "C must have"),
-                          (dict(starts=[0, 5]), "one Phi, Q, C and N per segment"),
+                          (dict(vn=0), "vn and ve come together"), (dict(C=[model.C[0][:-1]]), "C must"),
+                          (dict(starts=[0, 5]), "one Phi, Q and C per segment"),
+                          (dict(starts=[0, 5], Phi=model.Phi[:1] * 2, Q=[Q] * 2, C=model.C[:1] * 2),
+                           "one N per segment"),
                           (dict(starts=[3]), "first segment starting at sample 0"),
-                          (dict(starts=[0, len(M)], Phi=[model.Phi] * 2, Q=[Q] * 2, C=[model.C] * 2,
-                                N=[model.N] * 2), "segment starts must increase within the record")]:
+                          (dict(starts=[0, len(M)], Phi=model.Phi[:1] * 2, Q=[Q] * 2, C=model.C[:1] * 2,
+                                N=model.N[:1] * 2), "segment starts must increase within the record")]:
         with pytest.raises(ac.ModelError, match=words):
             _core.FlightFilterSimulator(**(good | change))
     with pytest.raises(ac.ModelError, match="theta has the wrong size"):
@@ -126,8 +128,8 @@ def test_linearisations_along_the_flight_share_the_trim_coordinates():
         _core.linearize(flight.system, p, table, 0.0, tr.q[-1], tr.v[-1], near=base["N"][:, :-1])
     meta = meta_for_channels(record_meta_template(), CHANNELS)
     one = residual_model(flight, trim, meta, CHANNELS, 0.02, 1e-5)
-    along, = residual_model_along(flight, trim, [Point(trim.q, trim.v, 0.0, 0.0)], meta, CHANNELS, 0.02, 1e-5)
-    assert np.allclose(along.Phi, one.Phi, atol=1e-8) and np.allclose(along.C, one.C, atol=1e-6)
+    along = residual_model_along(flight, trim, [0], [Point(trim.q, trim.v, 0.0, 0.0)], meta, CHANNELS, 0.02, 1e-5)
+    assert np.allclose(along.Phi[0], one.Phi[0], atol=1e-8) and np.allclose(along.C[0], one.C[0], atol=1e-6)
 
 
 def test_the_fit_command_fits_by_filter_error_beside_output_error(short_turbulent, tmp_path):

@@ -42,14 +42,52 @@ def test_linear_filter_matches_the_textbook_recursion_with_missing_samples():
     Y = rng.standard_normal((N, ny))
     Y[rng.random((N, ny)) < 0.2] = np.nan
     Y[5] = np.nan                                   # a sample without any channel: prediction only
-    f = _core.linear_filter_innovations(Phi, G @ G.T, C, R, Y, np.zeros(n), P0)
+    f = _core.linear_filter_innovations([0], [Phi], [G @ G.T], [C], R, Y, np.zeros(n), P0)
     nu, s, nll = reference_filter(Phi, G @ G.T, C, R, Y, P0)
     np.testing.assert_allclose(f["innovations"], nu, atol=1e-12)
     np.testing.assert_allclose(f["innovation_variance"], s, rtol=1e-12)
     assert f["neg_log_likelihood"] == pytest.approx(nll, rel=1e-12)
     assert f["n_valid"] == np.isfinite(Y).sum()
     with pytest.raises(ValueError, match="R must hold one positive variance"):
-        _core.linear_filter_innovations(Phi, G @ G.T, C, -R, Y, np.zeros(n), P0)
+        _core.linear_filter_innovations([0], [Phi], [G @ G.T], [C], -R, Y, np.zeros(n), P0)
+
+
+def test_a_piecewise_linear_filter_switches_its_model_at_the_segment_starts():
+    """Segment j's Phi, Q, C from sample starts[j] on: the prediction into sample k uses the model of
+    sample k - 1, the update at k the model of k, as the textbook recursion run per segment."""
+    rng = np.random.default_rng(4)
+    n, ny, N, starts = 3, 2, 200, [0, 70, 150]
+    Phi = [0.9 * np.eye(n) + 0.05 * rng.standard_normal((n, n)) for _ in starts]
+    G = [0.1 * rng.standard_normal((n, n)) for _ in starts]
+    Q = [g @ g.T for g in G]
+    C = [rng.standard_normal((ny, n)) for _ in starts]
+    R, P0 = np.array([0.1, 0.2]), 0.5 * np.eye(n)
+    Y = rng.standard_normal((N, ny))
+    Y[rng.random((N, ny)) < 0.1] = np.nan
+    f = _core.linear_filter_innovations(starts, Phi, Q, C, R, Y, np.zeros(n), P0)
+    seg = np.searchsorted(starts, np.arange(N), side="right") - 1
+    x, P, nll = np.zeros(n), P0.copy(), 0.0
+    for k in range(N):
+        if k:
+            j = seg[k - 1]
+            x, P = Phi[j] @ x, Phi[j] @ P @ Phi[j].T + Q[j]
+        ok = np.isfinite(Y[k])
+        Cv = C[seg[k]][ok]
+        nu = Y[k, ok] - Cv @ x
+        S = Cv @ P @ Cv.T + np.diag(R[ok])
+        K = np.linalg.solve(S, Cv @ P).T
+        x, P = x + K @ nu, (np.eye(n) - K @ Cv) @ P
+        nll += 0.5 * nu @ np.linalg.solve(S, nu) + 0.5 * np.linalg.slogdet(S)[1]
+        np.testing.assert_allclose(f["innovations"][k, ok], nu, atol=1e-10)
+    assert f["neg_log_likelihood"] == pytest.approx(nll, rel=1e-10)
+    for bad, words in [(dict(starts=[0, 70]), "one Phi, Q and C per segment"),
+                       (dict(starts=[1, 70, 150]), "first segment starting at sample 0"),
+                       (dict(starts=[0, 150, 70]), "segment starts must increase"),
+                       (dict(starts=[0, 70, N]), "segment starts must increase within the record"),
+                       (dict(C=C[:2] + [C[2][:, :2]]), "C must be 2 x 3")]:
+        a = dict(starts=starts, Phi=Phi, Q=Q, C=C) | bad
+        with pytest.raises(ValueError, match=words):
+            _core.linear_filter_innovations(a["starts"], a["Phi"], a["Q"], a["C"], R, Y, np.zeros(n), P0)
 
 
 def test_dryden_filters_have_unit_variance_and_the_dryden_spectra():

@@ -36,19 +36,14 @@ FlightFilterSimulator::FlightFilterSimulator(FlightRecordSetup setup, GustFilter
   const FlightRecordSetup& s = record_.setup();
   const Eigen::Index ny = n_outputs(), N = n_samples();
   auto fail = [](const std::string& what) { throw ModelError("filter-error simulator: " + what); };
-  const size_t ns = m_.starts.size();
-  if (ns == 0 || m_.starts[0] != 0 || m_.Phi.size() != ns || m_.Q.size() != ns || m_.C.size() != ns ||
-      m_.N.size() != ns)
-    fail("the model needs one Phi, Q, C and N per segment, the first segment starting at sample 0");
-  for (size_t j = 1; j < ns; ++j)
-    if (m_.starts[j] <= m_.starts[j - 1] || m_.starts[j] >= N) fail("segment starts must increase within the record");
-  const Eigen::Index n = m_.Phi[0].rows(), ng = m_.H.cols(), nd = m_.N[0].cols();
+  m_.linear.check("filter-error simulator", N);
+  if (m_.N.size() != m_.linear.starts.size()) fail("the model needs one N per segment");
+  const Eigen::Index n = m_.linear.Phi[0].rows(), ng = m_.H.cols(), nd = m_.N[0].cols();
   if (measured_.rows() != N || measured_.cols() != ny)
     fail("the measurements must be " + std::to_string(N) + " x " + std::to_string(ny) + " (samples x channels)");
-  for (size_t j = 0; j < ns; ++j) {
-    if (m_.C[j].rows() != ny) fail("C must have one row per channel (" + std::to_string(ny) + ")");
-    if (m_.N[j].rows() != s.system->model.nv || m_.N[j].cols() != nd) fail("every N must be nv x nd");
-  }
+  if (m_.linear.C[0].rows() != ny) fail("C must have one row per channel (" + std::to_string(ny) + ")");
+  for (const MatrixX& Nj : m_.N)
+    if (Nj.rows() != s.system->model.nv || Nj.cols() != nd) fail("every N must be nv x nd");
   if (m_.H.rows() != 3 || ng > n || m_.gust_inputs.size() != 3) fail("H must be 3 x (shaping-filter states), with three gust inputs");
   for (int c : m_.gust_inputs)
     if (c < 0 || c >= static_cast<int>(s.inputs.names.size())) fail("a gust input column is out of range");
@@ -65,19 +60,14 @@ FlightFilterSimulator::FlightFilterSimulator(FlightRecordSetup setup, GustFilter
 
   // The gains along the record's segments and pattern of valid channels, once: they do not depend on theta.
   auto g = std::make_shared<Gains>();
-  CovarianceRecursion cov(m_.Phi[0], m_.Q[0], m_.C[0], m_.R, m_.P0);
+  CovarianceRecursion cov(m_.linear, m_.R, m_.P0);
   g->segment.resize(N);
   g->valid.resize(N);
   g->K.resize(N);
   g->W.resize(N);
-  int seg = 0;
   for (Eigen::Index k = 0; k < N; ++k) {
-    if (k > 0) cov.predict();  // with the segment of sample k - 1
-    if (seg + 1 < static_cast<int>(ns) && k == m_.starts[seg + 1]) {
-      ++seg;
-      cov.set_model(m_.Phi[seg], m_.Q[seg], m_.C[seg]);
-    }
-    g->segment[k] = seg;
+    if (k > 0) cov.predict();
+    g->segment[k] = cov.segment();
     for (Eigen::Index j = 0; j < ny; ++j)
       if (std::isfinite(measured_(k, j))) g->valid[k].push_back(j);
     cov.update(g->valid[k]);
@@ -95,7 +85,7 @@ FlightFilterSimulator::Pass FlightFilterSimulator::run(const VectorX& theta) con
   const System& sys = *s.system;
   const Model& model = sys.model;
   const Gains& g = *gains_;
-  const Eigen::Index N = n_samples(), ny = n_outputs(), n = m_.Phi[0].rows(), ng = m_.H.cols(), na = n - ng;
+  const Eigen::Index N = n_samples(), ny = n_outputs(), n = m_.linear.Phi[0].rows(), ng = m_.H.cols(), na = n - ng;
   const Eigen::Index nd = m_.N[0].cols();
   const VectorX p = record_.system_parameters(theta);
   const SensorConfig cfg = record_.sensor_config(theta);
@@ -123,7 +113,7 @@ FlightFilterSimulator::Pass FlightFilterSimulator::run(const VectorX& theta) con
       while (lo > 0 && s.t_out[lo] > s.t_out[k - 1] - delay) --lo;
       InputTable in = rows(s.inputs, lo, k + 1);
       const VectorX u0 = m_.H * gust;
-      gust = m_.Phi[g.segment[k - 1]].bottomRightCorner(ng, ng) * gust;
+      gust = m_.linear.Phi[g.segment[k - 1]].bottomRightCorner(ng, ng) * gust;
       const VectorX u1 = m_.H * gust;
       for (int c = 0; c < 3; ++c) {
         in.u.col(m_.gust_inputs[c]).setConstant(u0[c]);

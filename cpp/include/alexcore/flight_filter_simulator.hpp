@@ -15,18 +15,19 @@
 #include <memory>
 #include <vector>
 
+#include "alexcore/estimation/linear_filter.hpp"
 #include "alexcore/flight_output_simulator.hpp"
 
 namespace alexcore {
 
 struct GustFilterModel {
-  // The linear model over one sample, piecewise in time along the flight: segment j holds from
-  // sample starts[j] on (starts[0] = 0), x_{k+1} = Phi[j] x_k + w (cov Q[j]), e_k = C[j] x_k + v
-  // (diag R); x = [airframe states; shaping-filter states], x_0 ~ N(0, P0). The airframe states
-  // are the reduced-coordinate deviation [dy; dy'] = basis x_air in segment j's coordinates
-  // N[j] (nv x nd): q (+) N dy, v + N dy'.
-  std::vector<int> starts;
-  std::vector<MatrixX> Phi, Q, C, N;
+  // The linear model over one sample, piecewise along the flight (PiecewiseLinearModel):
+  // x_{k+1} = Phi_j x_k + w (cov Q_j), e_k = C_j x_k + v (diag R); x = [airframe states;
+  // shaping-filter states], x_0 ~ N(0, P0). The airframe states are the reduced-coordinate
+  // deviation [dy; dy'] = basis x_air in segment j's coordinates N[j] (nv x nd):
+  // q (+) N dy, v + N dy'.
+  PiecewiseLinearModel linear;
+  std::vector<MatrixX> N;
   MatrixX P0;
   VectorX R;
   MatrixX basis;  // 2 nd x n_airframe

@@ -18,7 +18,7 @@ from ..mechanics.effects import Effect, registry
 from ..mechanics.flight import Flight
 from . import statistics as st
 from .settings import ALL_EFFECTS, CONFIG
-from .turbulence import GustFilter, judge_turbulence
+from .turbulence import GustFilter, gap_reference, judge_turbulence
 
 
 @dataclass
@@ -45,6 +45,18 @@ class Model:
         candidates only the selected one's are ever read (its input-driven share, the gusts' fit)."""
         effects = [e for e in self.effects if e != "turbulence"]   # gusts: the filter's, not the simulation's
         return simulate_records(flight_of(effects), self.records, self.fitted, self.channels, effect_specs(effects))
+
+    @cached_property
+    def gap_reference(self):
+        """With turbulence: the remaining-gap ratios of [unexplained] gap_replicates flights this model
+        makes itself (turbulence.gap_reference); None without."""
+        if self.gusts is None:
+            return None
+        cfg = CONFIG["unexplained"]
+        return gap_reference(flight_of(self.effects, self.fitted),
+                             [e for e in effect_specs(self.effects, self.fitted) if e.side == "measurement"],
+                             self.gusts, [rec for rec, _, _ in self.holdout], int(cfg["gap_replicates"]),
+                             float(cfg["gap_gust_step_s"]), int(CONFIG["significance"]["seed"]))
 
     @cached_property
     def input_driven(self) -> dict:

@@ -135,9 +135,12 @@ def floor_z(z, floors) -> list[np.ndarray]:
     return [np.where(np.isfinite(zz), f[None, :], np.nan) for zz, f in zip(z, floors)]
 
 
-def remaining_gap(blks, z, floors, rng) -> dict:
+def remaining_gap(blks, z, floors, rng, reference=None) -> dict:
     """Is the hold-out cost still above the noise floor? ratio = sum z / sum floor (1 = noise only),
-    its bootstrap lower quantile, and the channels' own ratios."""
+    its bootstrap lower quantile, and the channels' own ratios. With `reference`, a function giving
+    the ratios of flights the model makes itself (turbulence.gap_reference: a filter's innovations
+    are not at the floor even when its model is right), called only when the gap is otherwise
+    significant, a gap remains only above all of them as well."""
     fz = floor_z(z, floors)
     num = np.array([np.nansum(z[b.record][b.mask]) for b in blks])
     den = np.array([np.nansum(fz[b.record][b.mask]) for b in blks])
@@ -145,8 +148,13 @@ def remaining_gap(blks, z, floors, rng) -> dict:
     lower = float(np.quantile(_resampled(blks, num, den, rng), CONFIG["significance"]["quantile"]))
     per = channel_costs(z) / np.nanmean(np.vstack(fz), axis=0)
     tol = CONFIG["unexplained"]["max_excess"]
-    return {"cost": cost(z), "noise_floor": cost(fz), "ratio": ratio, "ratio_lower": lower,
-            "significant": bool(ratio - 1.0 > tol and lower > 1.0), "channel_ratio": per}
+    significant = bool(ratio - 1.0 > tol and lower > 1.0)
+    out = {"cost": cost(z), "noise_floor": cost(fz), "ratio": ratio, "ratio_lower": lower, "channel_ratio": per}
+    if reference is not None and significant:
+        ref = np.asarray(reference(), float)
+        out["reference_ratios"] = [float(r) for r in ref]
+        significant = ref.size == 0 or ratio > float(ref.max())
+    return out | {"significant": significant}
 
 
 def where(runs, z, blks, channels) -> dict:

@@ -65,9 +65,19 @@ def _executor(scheduler, max_workers, n_tasks):
 
 
 def _gap_entry(gap, channels) -> dict:
-    return {"cost": gap["cost"], "noise_floor": gap["noise_floor"], "ratio": gap["ratio"],
-            "ratio_lower": gap["ratio_lower"], "significant": gap["significant"],
-            "channel_ratio": dict(zip(channels, map(float, gap["channel_ratio"])))}
+    entry = {"cost": gap["cost"], "noise_floor": gap["noise_floor"], "ratio": gap["ratio"],
+             "ratio_lower": gap["ratio_lower"], "significant": gap["significant"],
+             "channel_ratio": dict(zip(channels, map(float, gap["channel_ratio"])))}
+    if "reference_ratios" in gap:
+        entry["reference_ratios"] = gap["reference_ratios"]
+    return entry
+
+
+def _gap(blks, model: cd.Model, rng) -> dict:
+    """The model's remaining gap for the verdict (statistics.remaining_gap), with turbulence against
+    the flights the model makes itself."""
+    return st.remaining_gap(blks, model.z, model.floors, rng,
+                            None if model.gusts is None else (lambda: model.gap_reference))
 
 
 def _claimed(before: cd.Model, after: cd.Model, channels) -> list[str]:
@@ -193,7 +203,7 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
         model, baseline = _baseline(train, holdout, channels, say)
         blks = st.blocks(model.holdout, channels)
         rng = np.random.default_rng([CONFIG["significance"]["seed"], 99])
-        gap = st.remaining_gap(blks, model.z, model.floors, rng)
+        gap = _gap(blks, model, rng)
         say(f"baseline hold-out cost {baseline['holdout_cost']:.4f} (1 = noise only), "
             f"{gap['ratio']:.3f} x the noise floor measured in the residuals")
         report = {"channels": channels, "skipped_candidates": skipped, "baseline": baseline,
@@ -225,6 +235,8 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
             best = max(admissible, key=lambda e: e["step_shrink"])
             model = made[best["effect"]]
             models.append(model)
+            # Against the noise floor alone: a deterministic effect beside turbulence is still sought
+            # when the gust filter's innovations are no more coloured than its own flights'.
             gap = st.remaining_gap(blks, model.z, model.floors, rng)
             steps.append({"step": k, "effect": best["effect"], "step_shrink": best["step_shrink"],
                           "shrink": 1.0 - st.cost(model.z) / baseline["holdout_cost"],
@@ -238,7 +250,7 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
     reason = ("does not explain the misfit of the channels it claims ({}: {:.0f} % of their excess over the noise "
               "floor removed)".format(", ".join(steps[stand]["claimed_channels"]), 100 * (steps[stand]["explained"] or 0))
               if stand < len(steps) else None)
-    gap = st.remaining_gap(blks, models[stand].z, models[stand].floors, rng)
+    gap = _gap(blks, models[stand], rng)
     if gap["significant"]:
         # A process-side gap remains: a measurement-side effect (camera, lens, IMU) may be soaking
         # up its slow part in the sensors it acts on, so it is not named.
@@ -246,7 +258,7 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
         if k < stand:
             stand, reason = k, ("a measurement-side effect, named only when no gap remains: a model error "
                                 "elsewhere can look like it in the sensors it acts on")
-            gap = st.remaining_gap(blks, models[stand].z, models[stand].floors, rng)
+            gap = _gap(blks, models[stand], rng)
     while gap["significant"] and "turbulence" not in models[stand].effects:
         # A gap remains: an effect still named must not leave a gap where it acts having removed only
         # part of the misfit there: it explains part of a misfit it does not cause. One that removed
@@ -261,7 +273,7 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
             break
         stand, reason = k, (f"a gap remains in the channels it claims ({', '.join(steps[k]['claimed_channels'])}): "
                             "it explains only part of a misfit it does not cause")
-        gap = st.remaining_gap(blks, models[stand].z, models[stand].floors, rng)
+        gap = _gap(blks, models[stand], rng)
     final = models[stand]
     for step in steps[stand:]:
         step["rejected"] = reason if step is steps[stand] else "after a rejected step"

@@ -2,9 +2,9 @@
 
 Turbulence is process noise: an output-error refit cannot follow one realisation
 of it. Instead the nominal fit's residuals e = measured - simulated are modelled
-as the response of the flight dynamics, linearised about the glide trim, to gusts
-on the model's gust inputs (gust_u, gust_v, gust_w: along heading, right, down),
-plus the records' sensor noise:
+as the response of the flight dynamics, linearised piecewise along each record's
+own simulation, to gusts on the model's gust inputs (gust_u, gust_v, gust_w: along
+heading, right, down), plus the records' sensor noise:
 
     x' = A x + B g,   g = Dryden shaping filters driven by unit white noise,
     e  = C x + D g + v,   v ~ N(0, noise_std^2),
@@ -25,33 +25,41 @@ import scipy.linalg
 from scipy.optimize import minimize
 
 from .. import _core
+from ..config import settings
+from ..fitting.flight_fit import record_simulator
 from ..mechanics.flight import GUSTS, Flight, heading_of, rotate_heading
 from ..records.sensors import SENSOR_CHANNELS, meta_for_channels, sensor_config
+from .statistics import noise_floor
 
 GUST_NAMES = ("u", "v", "w")
 
 
 @dataclass
 class ResidualModel:
-    """Discrete residual model of one record: x_{k+1} = Phi x_k + w_k, e_k = C x_k + v_k.
-    Q and P0 hold one matrix per gust component at unit intensity: the process-noise
-    covariance over one sample and the initial covariance are sum_i sigma_i^2 Q[i],
-    sum_i sigma_i^2 P0[i]. x = [airframe; shaping filters]: the airframe states are
-    basis^T [y; y'] in the reduced coordinates of N (q (+) N y, v + N y'), and the gust
-    inputs are H times the shaping-filter states (what the filter-error fit's DAE filter needs)."""
-    Phi: np.ndarray
-    Q: np.ndarray
+    """Discrete residual model of one record, piecewise along it: from sample starts[j] on,
+    x_{k+1} = Phi[j] x_k + w_k, e_k = C[j] x_k + v_k. Q[j] and P0 hold one matrix per gust component
+    at unit intensity: the process-noise covariance over one sample and the initial covariance are
+    sum_i sigma_i^2 Q[j][i], sum_i sigma_i^2 P0[i]. x = [airframe; shaping filters]: the airframe
+    states are basis^T [y; y'] in segment j's reduced coordinates N[j] (q (+) N y, v + N y'), and the
+    gust inputs are H times the shaping-filter states (what the filter-error fit's DAE filter needs)."""
+    starts: list
+    Phi: list
+    Q: list
+    C: list
+    N: list
     P0: np.ndarray
-    C: np.ndarray
     basis: np.ndarray
-    N: np.ndarray
     H: np.ndarray
+
+    def process_noise(self, sigma) -> list:
+        s2 = np.asarray(sigma, float) ** 2
+        return [np.tensordot(s2, Q, 1) for Q in self.Q]
 
     def innovations(self, sigma, E: np.ndarray, R: np.ndarray) -> dict:
         """The Kalman filter over the residuals E (N x channels, NaN = missing) with noise variances R."""
-        s2 = np.asarray(sigma, float) ** 2
-        return _core.linear_filter_innovations(self.Phi, np.tensordot(s2, self.Q, 1), self.C, R, E,
-                                               np.zeros(len(self.Phi)), np.tensordot(s2, self.P0, 1))
+        return _core.linear_filter_innovations(self.starts, self.Phi, self.process_noise(sigma), self.C, R, E,
+                                               np.zeros(len(self.Phi[0])),
+                                               np.tensordot(np.asarray(sigma, float) ** 2, self.P0, 1))
 
 
 @dataclass
@@ -155,8 +163,8 @@ def _shaping(flight: Flight, trim):
 def residual_model(flight: Flight, trim, record_meta: dict, channels, dt: float, step: float,
                    sensor_effects=()) -> ResidualModel:
     """The flight dynamics about the trim driven by Dryden gusts, seen in the channels, discretised
-    exactly over dt (Van Loan), the unseen states dropped (seen_basis). Gusts start stationary, the
-    airframe at trim (as the nominal simulation does)."""
+    exactly over dt (Van Loan), the unseen states dropped (seen_basis): one segment. Gusts start
+    stationary, the airframe at trim (as the nominal simulation does)."""
     A, B, C, D, N = flight_linearisation(flight, trim, record_meta, channels, step, sensor_effects)
     keep = seen_basis(A, C)
     shaping = _shaping(flight, trim)
@@ -166,27 +174,43 @@ def residual_model(flight: Flight, trim, record_meta: dict, channels, dt: float,
     for i in range(3):
         P0[i, nx:, nx:] = scipy.linalg.solve_continuous_lyapunov(shaping[0], -np.outer(shaping[1][:, i],
                                                                                         shaping[1][:, i]))
-    return ResidualModel(Phi, Q, P0, Cx, keep, N, shaping[2])
+    return ResidualModel([0], [Phi], [Q], [Cx], [N], P0, keep, shaping[2])
 
 
-def residual_model_along(flight: Flight, trim, points, record_meta: dict, channels, dt: float, step: float,
-                         sensor_effects=()) -> list[ResidualModel]:
-    """The residual model piecewise along a flight: the trim's (its P0, seen states and gust filters),
+def residual_model_along(flight: Flight, trim, starts, points, record_meta: dict, channels, dt: float, step: float,
+                         sensor_effects=()) -> ResidualModel:
+    """The residual model piecewise along a flight: the trim's P0, seen states and gust filters,
     linearised again at each of `points` (q, v, delta_l, delta_r: states of the flight and their strokes),
-    each turned to heading 0 (the dynamics do not depend on the heading, vn and ve then come in heading
-    axes), in the reduced coordinates nearest to the trim's. About the trim the model holds in a straight
-    glide only: in card A's turns the yaw rate's innovations grew to 3-4 times their predicted size
-    (docs/estimation.md, "Turbulent records")."""
+    the segment from sample starts[j] on, each turned to heading 0 (the dynamics do not depend on the
+    heading, vn and ve then come in heading axes), in the reduced coordinates nearest to the trim's. About
+    the trim the model holds in a straight glide only: in card A's turns the yaw rate's innovations grew
+    to 3-4 times their predicted size (docs/estimation.md, "Turbulent records")."""
     base = residual_model(flight, trim, record_meta, channels, dt, step, sensor_effects)
     shaping = _shaping(flight, trim)
-    out = []
+    Phi, Q, C, N = [], [], [], []
     for pt in points:
         q = rotate_heading(pt.q, -heading_of(pt.q))
-        A, B, C, D, N = flight_linearisation(flight, Point(q, pt.v, pt.delta_l, pt.delta_r), record_meta, channels,
-                                             step, sensor_effects, near=base.N)
-        Phi, Q, Cx = _discretised(A, B, C, D, base.basis, shaping, dt)
-        out.append(ResidualModel(Phi, Q, base.P0, Cx, base.basis, N, base.H))
-    return out
+        A, B, Cc, D, Nj = flight_linearisation(flight, Point(q, pt.v, pt.delta_l, pt.delta_r), record_meta, channels,
+                                               step, sensor_effects, near=base.N[0])
+        for lst, m in zip((Phi, Q, C), _discretised(A, B, Cc, D, base.basis, shaping, dt)):
+            lst.append(m)
+        N.append(Nj)
+    return ResidualModel(list(starts), Phi, Q, C, N, base.P0, base.basis, base.H)
+
+
+def record_residual_model(flight: Flight, record, channels, effects=(), fitted=(), theta=()) -> ResidualModel:
+    """One record's residual model along its own simulation (fitting.flight_fit.record_simulator, the
+    `fitted` parameters at theta), linearised every [candidates.turbulence] linearisation_interval_s."""
+    cfg = settings("diagnosis")["candidates"]["turbulence"]
+    sim = record_simulator(flight, record, list(fitted), channels, effects, jacobian="differences")
+    sim.simulate(np.asarray(theta, float))
+    tr = sim.trajectory()
+    dt = 1.0 / float(record.rate_hz)
+    starts = list(range(0, len(record.t), max(1, round(float(cfg["linearisation_interval_s"]) / dt))))
+    dl, dr = record.channel("delta_l"), record.channel("delta_r")
+    return residual_model_along(flight, flight.trim(), starts, [Point(tr.q[k], tr.v[k], dl[k], dr[k]) for k in starts],
+                                meta_for_channels(record.meta, channels), channels, dt,
+                                float(cfg["difference_step"]), effects)
 
 
 @dataclass
@@ -210,8 +234,8 @@ def heading_turn(psi, channels, E, back: bool = False) -> np.ndarray:
     return E
 
 
-def _record_problem(flight, trim, rec, M, Y, channels, step, sensor_effects):
-    """(residual model, residuals in heading axes, noise variances) of one record."""
+def _record_problem(flight, rec, M, Y, channels, sensor_effects):
+    """(residual model along the record's simulation, residuals in heading axes, noise variances) of one record."""
     if ("vn" in channels) != ("ve" in channels):
         raise ValueError("the filter-error turbulence judgement needs both vn and ve, or neither")
     if "vn" in channels and rec.noise_std["vn"] != rec.noise_std["ve"]:
@@ -219,8 +243,7 @@ def _record_problem(flight, trim, rec, M, Y, channels, step, sensor_effects):
                          f"differ; turning them into heading axes needs them equal")
     R = np.array([rec.noise_std[c] ** 2 for c in channels])
     E = heading_turn(rec.channel("psi"), channels, M - Y)
-    return residual_model(flight, trim, meta_for_channels(rec.meta, channels), channels, 1.0 / float(rec.rate_hz),
-                          step, sensor_effects), E, R
+    return record_residual_model(flight, rec, channels, sensor_effects), E, R
 
 
 def fit_gust_intensities(problems, start: float, bounds, ftol: float, hessian_step: float):
@@ -255,6 +278,53 @@ def _hessian(f, x, fx, h):
     return H
 
 
+def gap_reference(flight: Flight, sensor_effects, gusts: GustFilter, records, n: int, gust_step: float,
+                  seed: int) -> np.ndarray:
+    """The remaining-gap ratios (statistics.remaining_gap: the filter's noise-normalised innovations
+    over their own white part) of flights the model makes itself: each hold-out record flown again
+    by the model with fresh Dryden gusts at the fitted intensities, the records' noise_std added
+    where the record has samples, its residual against the model's gust-free flight put through the
+    same filter; n such replicates of all records (those that fly). The filter is linear about the
+    gust-free flight, so its innovations are not white where the gusts carry the flight out of the
+    linear range (strong gusts, the heading's drift): a measured ratio inside these is what the
+    model leaves. The gusts are drawn every gust_step seconds and interpolated linearly: the
+    integrator stops at every kink of the inputs, and gusts at the record's own rate cost it 3
+    times the steps."""
+    channels = list(gusts.channels)
+    read = channels + ([] if "psi" in channels else ["psi"])
+    trim = flight.trim()
+    scales = _core.dryden_scales(10.0, flight.altitude(trim))   # sigma_w = 1 m/s
+    unit = np.asarray(scales["sigma"], float)
+    rng = np.random.default_rng(seed)
+    nominal = [record_simulator(flight, rec, [], read, sensor_effects).simulate(np.zeros(0)) for rec in records]
+    ratios = []
+    for _ in range(n):
+        num = den = 0.0
+        try:
+            for k, (rec, Y0) in enumerate(zip(records, nominal)):
+                t = rec.t - rec.t[0]
+                g = _core.turbulence_series(10.0, flight.altitude(trim), trim.airspeed, gust_step,
+                                            float(t[-1]) + gust_step, int(rng.integers(2 ** 63))) / unit * gusts.sigma
+                tg = gust_step * np.arange(len(g))
+                g = np.column_stack([np.interp(t, tg, g[:, i]) for i in range(3)])
+                Y = record_simulator(flight, rec, [], read, sensor_effects, gusts=g).simulate(np.zeros(0))
+                sd = np.array([rec.noise_std.get(c, 0.0) for c in read])
+                M = Y + rng.standard_normal(Y.shape) * sd
+                M[np.isnan(np.column_stack([rec.channel(c) for c in read]))] = np.nan
+                psi = M[:, read.index("psi")]
+                j = [read.index(c) for c in channels]
+                model, R = gusts.models[k]
+                nu = model.innovations(gusts.sigma, heading_turn(psi, channels, (M - Y0)[:, j]), R)["innovations"]
+                run = (rec, heading_turn(psi, channels, nu, back=True), np.zeros_like(nu))
+                z = (run[1] / sd[j]) ** 2
+                num += np.nansum(z)
+                den += np.nansum(np.where(np.isfinite(z), noise_floor([run], channels)[0][None, :], np.nan))
+        except (RuntimeError, ValueError):   # a flight the gusts make diverge: no replicate
+            continue
+        ratios.append(num / den)
+    return np.array(ratios)
+
+
 def _whiteness(rec, series, channels, max_lag) -> list:
     """Ljung-Box Q of each channel at its own sample rate (25 Hz video channels every other row)."""
     out = []
@@ -269,7 +339,7 @@ def _whiteness(rec, series, channels, max_lag) -> list:
 
 def judge_turbulence(flight: Flight, sensor_effects, train_runs, holdout_runs, channels,
                      config: dict) -> tuple[list, dict, GustFilter]:
-    """The filter-error judgement about the flight's trim (the model so far: its fitted parameters and
+    """The filter-error judgement along the records' flights by the model so far (its fitted parameters and
     effects; sensor_effects with their values): gust intensities fitted on the training residuals, the hold-out
     residuals filtered with them. Returns the hold-out runs [(record, measured, one-step prediction)]
     (their residuals are the innovations, in north/east again), what the candidate reports:
@@ -277,12 +347,10 @@ def judge_turbulence(flight: Flight, sensor_effects, train_runs, holdout_runs, c
     the gust model accounts for the misfit), whiteness of innovations against residuals; and the
     filter, for the candidates judged after it."""
     channels = list(channels)
-    trim = flight.trim()
-    step = float(config["difference_step"])
-    train = [_record_problem(flight, trim, rec, M, Y, channels, step, sensor_effects) for rec, M, Y in train_runs]
+    train = [_record_problem(flight, rec, M, Y, channels, sensor_effects) for rec, M, Y in train_runs]
     sigma, std, res = fit_gust_intensities(train, float(config["sigma_start_ms"]), config["sigma_bounds_ms"],
                                            float(config["ftol"]), float(config["hessian_step"]))
-    problems = [_record_problem(flight, trim, rec, M, Y, channels, step, sensor_effects) for rec, M, Y in holdout_runs]
+    problems = [_record_problem(flight, rec, M, Y, channels, sensor_effects) for rec, M, Y in holdout_runs]
     gusts = GustFilter(sigma, [(model, R) for model, _, R in problems], channels)
     runs, nis, q_res, q_inn = [], [], np.zeros(len(channels)), np.zeros(len(channels))
     for k, (rec, M, Y) in enumerate(holdout_runs):

@@ -18,39 +18,28 @@ import numpy as np
 
 from .. import _core
 from ..config import settings
-from ..diagnosis.turbulence import GUST_NAMES, Point, _record_problem, fit_gust_intensities, residual_model_along
+from ..diagnosis.turbulence import GUST_NAMES, ResidualModel, _record_problem, fit_gust_intensities
 from ..mechanics.effects import parse_effects
 from ..mechanics.flight import GUSTS, Flight
 from ..parallel import available_cores
 from ..progress import say
 from ..records.record import check_distinct
-from ..records.sensors import meta_for_channels
 from .estimation import _result
 from .flight_fit import (SENSOR_PARAMETERS, FlightFit, _Outputs, _progress, _records, estimator_options, fit_records,
                          holdout_statistics, record_simulator, simulate_records)
 
 
-def record_filter(flight: Flight, record, fitted: list[str], theta, channels: list[str], sigma, effects=()):
-    """The C++ filter of one record: its deterministic simulator (record_simulator) and the gust model at
-    intensities sigma, linearised along the record's simulation at theta every
-    [filter_error] linearisation_interval_s (diagnosis.turbulence.residual_model_along)."""
+def record_filter(flight: Flight, record, fitted: list[str], channels: list[str], sigma, model: ResidualModel,
+                  effects=()):
+    """The C++ filter of one record: its deterministic simulator (record_simulator) and its gust model
+    (diagnosis.turbulence.record_residual_model) at intensities sigma."""
     sim = record_simulator(flight, record, fitted, channels, effects, jacobian="differences")
-    sim.simulate(np.asarray(theta, float))
-    tr = sim.trajectory()
-    dt = 1.0 / float(record.rate_hz)
-    every = max(1, round(float(settings("fitting")["filter_error"]["linearisation_interval_s"]) / dt))
-    starts = list(range(0, len(record.t), every))
-    dl, dr = record.channel("delta_l"), record.channel("delta_r")
-    step = float(settings("diagnosis")["candidates"]["turbulence"]["difference_step"])
-    models = residual_model_along(flight, flight.trim(), [Point(tr.q[k], tr.v[k], dl[k], dr[k]) for k in starts],
-                                  meta_for_channels(record.meta, channels), channels, dt, step, effects)
-    s2 = np.asarray(sigma, float) ** 2
     names = list(flight.system.input_names)
     vn, ve = (channels.index("vn"), channels.index("ve")) if "vn" in channels else (-1, -1)
     return _core.FlightFilterSimulator(
-        sim, starts, [m.Phi for m in models], [np.tensordot(s2, m.Q, 1) for m in models], [m.C for m in models],
-        [m.N for m in models], np.tensordot(s2, models[0].P0, 1),
-        np.array([record.noise_std[c] ** 2 for c in channels]), models[0].basis, models[0].H,
+        sim, model.starts, model.Phi, model.process_noise(sigma), model.C, model.N,
+        np.tensordot(np.asarray(sigma, float) ** 2, model.P0, 1),
+        np.array([record.noise_std[c] ** 2 for c in channels]), model.basis, model.H,
         [names.index(g) for g in GUSTS], vn, ve, record.channel("psi"),
         np.column_stack([record.channel(c) for c in channels]))
 
@@ -73,8 +62,8 @@ def fit_records_filter_error(records, params="lateral", channels=None, effects=(
     flight = Flight.build(effects=effects, params={k: v for k, v in values.items() if k not in SENSOR_PARAMETERS})
 
     say("[filter error] 2/3 gust intensities on the output-error residuals")
-    trim, step = flight.trim(), float(gust_cfg["difference_step"])
-    problems = [_record_problem(flight, trim, rec, M, Y, channels, step, effects)
+    # The gust model along each record's flight at the start, for the intensities and the gains alike.
+    problems = [_record_problem(flight, rec, M, Y, channels, effects)
                 for rec, M, Y in simulate_records(flight, recs, oe.fitted_values, channels, effects)]
     sigma, sigma_std, _ = fit_gust_intensities(problems, float(gust_cfg["sigma_start_ms"]),
                                                gust_cfg["sigma_bounds_ms"], float(gust_cfg["ftol"]),
@@ -83,7 +72,8 @@ def fit_records_filter_error(records, params="lateral", channels=None, effects=(
 
     say("[filter error] 3/3 parameters by the DAE filter's innovations")
     theta0 = np.array([values[n] for n in fitted])
-    filters = [record_filter(flight, rec, fitted, theta0, channels, sigma, effects) for rec in recs]
+    filters = [record_filter(flight, rec, fitted, channels, sigma, model, effects)
+               for rec, (model, _, _) in zip(recs, problems)]
     stacked = _core.StackedSimulator(len(fitted))
     for f in filters:
         stacked.add_record(f, list(range(len(fitted))))

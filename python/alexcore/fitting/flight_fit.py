@@ -90,8 +90,11 @@ def _parameter_names(flight: Flight, params) -> list[str]:
 
 def record_simulator(flight: Flight, record: Record, fitted: list[str], channels: list[str], effects=(),
                      params: dict | None = None, retrim: bool = True,
-                     jacobian: str | None = None, threads: int = 1) -> _core.FlightOutputSimulator:
-    """The C++ simulator of one record: its inputs, initial heading and camera."""
+                     jacobian: str | None = None, threads: int = 1, gusts=None,
+                     max_step: float = 0.0) -> _core.FlightOutputSimulator:
+    """The C++ simulator of one record: its inputs, initial heading and camera (and gusts, one row of
+    gust_u, gust_v, gust_w per sample, if given; max_step > 0: steps capped instead of stopped at
+    every input kink, SimulationOptions)."""
     require_channels(record, ["delta_l", "delta_r", "psi"] + channels)
     t = record.t - record.t[0]
     dl, dr = record.channel("delta_l"), record.channel("delta_r")
@@ -102,13 +105,14 @@ def record_simulator(flight: Flight, record: Record, fitted: list[str], channels
     cfg = sensor_config(flight.description, meta_for_channels(record.meta, channels), effects)
     opt = _core.SimulationOptions()
     opt.rtol = settings("fitting")["rtol"]
+    opt.max_step = max_step
     jacobian = jacobian or settings("fitting")["jacobian"]
     if jacobian not in ("differences", "sensitivities"):
         raise ValueError(f"jacobian must be 'differences' or 'sensitivities', not {jacobian!r}")
     names = list(flight.system.parameter_names)
     return _core.FlightOutputSimulator(
         flight.system, flight.parameter_vector(params), [names.index(n) for n in fitted if n not in SENSOR_PARAMETERS],
-        flight.input_table(t, dl, dr), trim.q, trim.v, retrim, t, cfg,
+        flight.input_table(t, dl, dr, gusts), trim.q, trim.v, retrim, t, cfg,
         [SENSOR_CHANNELS.index(c) for c in channels], opt, [n for n in fitted if n in SENSOR_PARAMETERS],
         idas_sensitivities=jacobian == "sensitivities", sensitivity_threads=threads)
 
