@@ -60,6 +60,7 @@ void bind_sensors(nb::module_& m) {
       .def_rw("gps_origin", &SensorConfig::gps_origin);
 
   m.def("sensor_channel_names", &sensor_channel_names, "The channels of a measurement vector, in order.");
+  m.def("wrapped_angle_channels", &wrapped_angle_channels, "The angle channels given in (-pi, pi].");
   m.def("check_sensor_config", &check_sensor_config, "model"_a, "config"_a);
   m.def("measure", [](const Model& mo, Data& d, const SensorConfig& c, const VectorX& q, const VectorX& v,
                       const VectorX& vdot) {

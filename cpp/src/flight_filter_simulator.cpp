@@ -15,11 +15,6 @@ namespace alexcore {
 
 namespace {
 
-bool is_wrapped_angle(int channel) {  // phi, psi, psi_rel: in (-pi, pi] in records and the sensor model
-  const std::string& n = sensor_channel_names()[channel];
-  return n == "phi" || n == "psi" || n == "psi_rel";
-}
-
 // The rows lo..hi of a table (hi inclusive).
 InputTable rows(const InputTable& in, Eigen::Index lo, Eigen::Index hi) {
   InputTable out;

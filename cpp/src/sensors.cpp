@@ -1,5 +1,6 @@
 #include "alexcore/sensors.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -13,6 +14,16 @@ const std::vector<std::string>& sensor_channel_names() {
       "p",  "q",  "r",  "ax", "ay", "az", "phi", "theta", "psi", "x_n", "y_e", "z_d", "vn",
       "ve", "vd", "xm", "ym", "psi_rel", "u1", "v1", "u2", "v2", "u3", "v3", "u4", "v4"};
   return names;
+}
+
+const std::vector<std::string>& wrapped_angle_channels() {
+  static const std::vector<std::string> names = {"phi", "psi", "psi_rel"};
+  return names;
+}
+
+bool is_wrapped_angle(int channel) {
+  const std::vector<std::string>& w = wrapped_angle_channels();
+  return std::find(w.begin(), w.end(), sensor_channel_names()[channel]) != w.end();
 }
 
 void check_sensor_config(const Model& model, const SensorConfig& cfg) {

@@ -66,6 +66,17 @@ TEST(Sensors, MisalignedCameraBiasesTheDerivedPoseOnly) {
   EXPECT_LT((y1.head<15>() - y0.head<15>()).norm(), 1e-12);
 }
 
+TEST(Sensors, OnlyTheAnglesGivenInPlusMinusPiAreWrapped) {
+  const std::vector<std::string>& names = sensor_channel_names();
+  int wrapped = 0;
+  for (int c = 0; c < kSensorChannels; ++c) {
+    const bool angle = names[c] == "phi" || names[c] == "psi" || names[c] == "psi_rel";
+    EXPECT_EQ(is_wrapped_angle(c), angle) << names[c];
+    wrapped += is_wrapped_angle(c);
+  }
+  EXPECT_EQ(wrapped, static_cast<int>(wrapped_angle_channels().size()));
+}
+
 TEST(Sensors, PoseFromPixelsRecoversThePose) {
   Rig rig;
   CanopyPose truth;

@@ -29,6 +29,10 @@ struct SensorConfig {
 // p q r ax ay az phi theta psi x_n y_e z_d vn ve vd xm ym psi_rel u1 v1 u2 v2 u3 v3 u4 v4
 constexpr int kSensorChannels = 26;
 const std::vector<std::string>& sensor_channel_names();
+// The angle channels given in (-pi, pi] (phi, psi, psi_rel): records and the sensor model
+// wrap them, so their differences are taken modulo 2 pi.
+const std::vector<std::string>& wrapped_angle_channels();
+bool is_wrapped_angle(int channel);
 
 // Throws ModelError naming the field of a configuration the model cannot use.
 void check_sensor_config(const Model& model, const SensorConfig& cfg);

@@ -23,7 +23,7 @@ from ..mechanics.model import ModelDescription, _Resolver
 from ..reconstruction.camera import Camera, markers_from_record_meta, rotation_rpy, trim_offset
 
 SENSOR_CHANNELS: tuple[str, ...] = tuple(_core.sensor_channel_names())
-_WRAPPED = ("phi", "psi", "psi_rel")   # angles in (-pi, pi]
+_WRAPPED = tuple(_core.wrapped_angle_channels())   # angles in (-pi, pi]
 
 
 def record_meta_template() -> dict:
