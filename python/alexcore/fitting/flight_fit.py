@@ -90,11 +90,9 @@ def _parameter_names(flight: Flight, params) -> list[str]:
 
 def record_simulator(flight: Flight, record: Record, fitted: list[str], channels: list[str], effects=(),
                      params: dict | None = None, retrim: bool = True,
-                     jacobian: str | None = None, threads: int = 1, gusts=None,
-                     max_step: float = 0.0) -> _core.FlightOutputSimulator:
+                     jacobian: str | None = None, threads: int = 1, gusts=None) -> _core.FlightOutputSimulator:
     """The C++ simulator of one record: its inputs, initial heading and camera (and gusts, one row of
-    gust_u, gust_v, gust_w per sample, if given; max_step > 0: steps capped instead of stopped at
-    every input kink, SimulationOptions)."""
+    gust_u, gust_v, gust_w per sample, if given)."""
     require_channels(record, ["delta_l", "delta_r", "psi"] + channels)
     t = record.t - record.t[0]
     dl, dr = record.channel("delta_l"), record.channel("delta_r")
@@ -105,7 +103,6 @@ def record_simulator(flight: Flight, record: Record, fitted: list[str], channels
     cfg = sensor_config(flight.description, meta_for_channels(record.meta, channels), effects)
     opt = _core.SimulationOptions()
     opt.rtol = settings("fitting")["rtol"]
-    opt.max_step = max_step
     jacobian = jacobian or settings("fitting")["jacobian"]
     if jacobian not in ("differences", "sensitivities"):
         raise ValueError(f"jacobian must be 'differences' or 'sensitivities', not {jacobian!r}")
