@@ -55,7 +55,7 @@ FlightFilterSimulator::FlightFilterSimulator(FlightRecordSetup setup, GustFilter
 
   // The gains along the record's segments and pattern of valid channels, once: they do not depend on theta.
   auto g = std::make_shared<Gains>();
-  CovarianceRecursion cov(m_.linear, m_.R, m_.P0);
+  CovarianceRecursion cov(m_.linear, m_.R, m_.P0, N);
   g->segment.resize(N);
   g->valid.resize(N);
   g->K.resize(N);

@@ -26,9 +26,10 @@ void PiecewiseLinearModel::check(const std::string& who, Eigen::Index n_samples)
   }
 }
 
-CovarianceRecursion::CovarianceRecursion(const PiecewiseLinearModel& model, const VectorX& R, const MatrixX& P0)
+CovarianceRecursion::CovarianceRecursion(const PiecewiseLinearModel& model, const VectorX& R, const MatrixX& P0,
+                                         Eigen::Index n_samples)
     : m_(model), R_(R), P_(P0) {
-  model.check("linear filter", std::numeric_limits<int>::max());
+  model.check("linear filter", n_samples);
   const Eigen::Index nx = model.Phi[0].rows(), ny = model.C[0].rows();
   if (P0.rows() != nx || P0.cols() != nx)
     throw ModelError("linear filter: P0 must be " + std::to_string(nx) + " x " + std::to_string(nx));
@@ -64,9 +65,8 @@ void CovarianceRecursion::update(const std::vector<Eigen::Index>& valid) {
 
 LinearFilterPass linear_filter_innovations(const PiecewiseLinearModel& model, const VectorX& R, const MatrixX& Y,
                                            const VectorX& x0, const MatrixX& P0) {
-  CovarianceRecursion cov(model, R, P0);
+  CovarianceRecursion cov(model, R, P0, Y.rows());
   const Eigen::Index nx = model.Phi[0].rows(), ny = model.C[0].rows(), N = Y.rows();
-  model.check("linear filter", N);
   if (Y.cols() != ny) throw ModelError("linear filter: Y must have " + std::to_string(ny) + " columns");
   if (x0.size() != nx) throw ModelError("linear filter: x0 must have " + std::to_string(nx) + " entries");
 

@@ -29,7 +29,7 @@ from ..config import settings
 from ..fitting.flight_fit import record_simulator
 from ..mechanics.flight import GUSTS, Flight, heading_of, rotate_heading
 from ..records.sensors import SENSOR_CHANNELS, meta_for_channels, sensor_config
-from .statistics import noise_floor
+from .statistics import floor_z, noise_floor, z2
 
 GUST_NAMES = ("u", "v", "w")
 
@@ -52,14 +52,17 @@ class ResidualModel:
     H: np.ndarray
 
     def process_noise(self, sigma) -> list:
+        """Each segment's process-noise covariance over one sample at the gust intensities sigma."""
         s2 = np.asarray(sigma, float) ** 2
         return [np.tensordot(s2, Q, 1) for Q in self.Q]
+
+    def initial_covariance(self, sigma) -> np.ndarray:
+        return np.tensordot(np.asarray(sigma, float) ** 2, self.P0, 1)
 
     def innovations(self, sigma, E: np.ndarray, R: np.ndarray) -> dict:
         """The Kalman filter over the residuals E (N x channels, NaN = missing) with noise variances R."""
         return _core.linear_filter_innovations(self.starts, self.Phi, self.process_noise(sigma), self.C, R, E,
-                                               np.zeros(len(self.Phi[0])),
-                                               np.tensordot(np.asarray(sigma, float) ** 2, self.P0, 1))
+                                               np.zeros(len(self.Phi[0])), self.initial_covariance(sigma))
 
 
 @dataclass
@@ -71,11 +74,13 @@ class GustFilter:
     models: list   # (ResidualModel, R) per hold-out record
     channels: list
 
-    def innovations(self, k: int, rec, M, Y) -> tuple[dict, np.ndarray]:
-        """Hold-out record k's filter output and its innovations in north/east axes."""
+    def innovations(self, k: int, rec, M, Y, psi=None) -> tuple[dict, np.ndarray]:
+        """Hold-out record k's filter output and its innovations in north/east axes, vn and ve turned
+        by the heading psi (default: the record's)."""
+        psi = rec.channel("psi") if psi is None else psi
         model, R = self.models[k]
-        f = model.innovations(self.sigma, heading_turn(rec.channel("psi"), self.channels, M - Y), R)
-        return f, heading_turn(rec.channel("psi"), self.channels, f["innovations"], back=True)
+        f = model.innovations(self.sigma, heading_turn(psi, self.channels, M - Y), R)
+        return f, heading_turn(psi, self.channels, f["innovations"], back=True)
 
     def runs(self, holdout_runs) -> list:
         """[(record, measured, one-step prediction)]: the residuals become the innovations."""
@@ -299,7 +304,7 @@ def gap_reference(flight: Flight, sensor_effects, gusts: GustFilter, records, n:
     nominal = [record_simulator(flight, rec, [], read, sensor_effects).simulate(np.zeros(0)) for rec in records]
     ratios = []
     for _ in range(n):
-        num = den = 0.0
+        runs = []
         try:
             for k, (rec, Y0) in enumerate(zip(records, nominal)):
                 t = rec.t - rec.t[0]
@@ -308,20 +313,15 @@ def gap_reference(flight: Flight, sensor_effects, gusts: GustFilter, records, n:
                 tg = gust_step * np.arange(len(g))
                 g = np.column_stack([np.interp(t, tg, g[:, i]) for i in range(3)])
                 Y = record_simulator(flight, rec, [], read, sensor_effects, gusts=g).simulate(np.zeros(0))
-                sd = np.array([rec.noise_std.get(c, 0.0) for c in read])
-                M = Y + rng.standard_normal(Y.shape) * sd
+                M = Y + rng.standard_normal(Y.shape) * np.array([rec.noise_std.get(c, 0.0) for c in read])
                 M[np.isnan(np.column_stack([rec.channel(c) for c in read]))] = np.nan
-                psi = M[:, read.index("psi")]
                 j = [read.index(c) for c in channels]
-                model, R = gusts.models[k]
-                nu = model.innovations(gusts.sigma, heading_turn(psi, channels, (M - Y0)[:, j]), R)["innovations"]
-                run = (rec, heading_turn(psi, channels, nu, back=True), np.zeros_like(nu))
-                z = (run[1] / sd[j]) ** 2
-                num += np.nansum(z)
-                den += np.nansum(np.where(np.isfinite(z), noise_floor([run], channels)[0][None, :], np.nan))
+                _, nu = gusts.innovations(k, rec, M[:, j], Y0[:, j], psi=M[:, read.index("psi")])
+                runs.append((rec, nu, np.zeros_like(nu)))
         except (RuntimeError, ValueError):   # a flight the gusts make diverge: no replicate
             continue
-        ratios.append(num / den)
+        z = z2(runs, channels)
+        ratios.append(sum(map(np.nansum, z)) / sum(map(np.nansum, floor_z(z, noise_floor(runs, channels)))))
     return np.array(ratios)
 
 

@@ -4,11 +4,11 @@ the DAE itself (C++ FlightFilterSimulator), with process noise on the gust input
 
 1. An output-error fit: the start, and residuals to size the gusts on.
 2. The gust intensities by maximum likelihood on those residuals, through the diagnosis' gust
-   model (the flight linearised about its trim, Dryden gusts; diagnosis/turbulence.py).
-3. The filter's gains from that model at those intensities, linearised again along the start's
-   simulation, once; the parameters by the output-error estimator on the filter's whitened
-   innovations (their Jacobian by differences over simulator clones), which at fixed gains is the
-   filter-error likelihood.
+   model (the flight linearised along each record's simulation at the start, Dryden gusts;
+   diagnosis/turbulence.py).
+3. The filter's gains from the same model at those intensities, once; the parameters by the
+   output-error estimator on the filter's whitened innovations (their Jacobian by differences over
+   simulator clones), which at fixed gains is the filter-error likelihood.
 """
 from __future__ import annotations
 
@@ -38,7 +38,7 @@ def record_filter(flight: Flight, record, fitted: list[str], channels: list[str]
     vn, ve = (channels.index("vn"), channels.index("ve")) if "vn" in channels else (-1, -1)
     return _core.FlightFilterSimulator(
         sim, model.starts, model.Phi, model.process_noise(sigma), model.C, model.N,
-        np.tensordot(np.asarray(sigma, float) ** 2, model.P0, 1),
+        model.initial_covariance(sigma),
         np.array([record.noise_std[c] ** 2 for c in channels]), model.basis, model.H,
         [names.index(g) for g in GUSTS], vn, ve, record.channel("psi"),
         np.column_stack([record.channel(c) for c in channels]))

@@ -32,9 +32,10 @@ struct PiecewiseLinearModel {
 // state, the DAE filter (flight_filter_simulator.hpp) once per record.
 class CovarianceRecursion {
  public:
-  // Throws ModelError on inconsistent sizes or a non-positive R. The model and R
-  // are referenced, not copied: they must outlive the recursion.
-  CovarianceRecursion(const PiecewiseLinearModel& model, const VectorX& R, const MatrixX& P0);
+  // Throws ModelError on inconsistent sizes (PiecewiseLinearModel::check over
+  // n_samples) or a non-positive R. The model and R are referenced, not copied:
+  // they must outlive the recursion.
+  CovarianceRecursion(const PiecewiseLinearModel& model, const VectorX& R, const MatrixX& P0, Eigen::Index n_samples);
   // One sample on, P <- Phi P Phi^T + Q with the segment of the sample left;
   // then the segment of the new sample holds.
   void predict();
