@@ -188,8 +188,7 @@ def residual_model_along(flight: Flight, trim, starts, points, record_meta: dict
     linearised again at each of `points` (q, v, delta_l, delta_r: states of the flight and their strokes),
     the segment from sample starts[j] on, each turned to heading 0 (the dynamics do not depend on the
     heading, vn and ve then come in heading axes), in the reduced coordinates nearest to the trim's. About
-    the trim the model holds in a straight glide only: in card A's turns the yaw rate's innovations grew
-    to 3-4 times their predicted size (docs/estimation.md, "Turbulent records")."""
+    the trim the model holds in a straight glide only (docs/estimation.md, "Turbulent records")."""
     base = residual_model(flight, trim, record_meta, channels, dt, step, sensor_effects)
     shaping = _shaping(flight, trim)
     Phi, Q, C, N = [], [], [], []
@@ -293,8 +292,7 @@ def gap_reference(flight: Flight, sensor_effects, gusts: GustFilter, records, n:
     gust-free flight, so its innovations are not white where the gusts carry the flight out of the
     linear range (strong gusts, the heading's drift): a measured ratio inside these is what the
     model leaves. The gusts are drawn every gust_step seconds and interpolated linearly: the
-    integrator stops at every kink of the inputs, and gusts at the record's own rate cost it 3
-    times the steps."""
+    integrator stops at every kink of the inputs (docs/diagnosis.md)."""
     channels = list(gusts.channels)
     read = channels + ([] if "psi" in channels else ["psi"])
     trim = flight.trim()
