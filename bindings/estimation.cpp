@@ -131,6 +131,7 @@ void bind_estimation(nb::module_& m) {
       .def_rw("max_iterations", &EstimatorOptions::max_iterations)
       .def_rw("tolerance", &EstimatorOptions::tolerance)
       .def_rw("decrement_tolerance", &EstimatorOptions::decrement_tolerance)
+      .def_rw("rejected_step_decrement", &EstimatorOptions::rejected_step_decrement)
       .def_rw("speculation_decrement", &EstimatorOptions::speculation_decrement)
       .def_rw("lower", &EstimatorOptions::lower)
       .def_rw("upper", &EstimatorOptions::upper)

@@ -204,6 +204,7 @@ class Decay final : public OutputSimulator {
     ++sensitivity_calls;
     sensitivity_points.push_back(th);
     outputs(th, Y);
+    Y.array() += sensitivity_offset;
     dY.assign(2, MatrixX(50, 1));
     for (int k = 0; k < 50; ++k) {
       const double t = 0.1 * k, e = std::exp(-th[1] * t);
@@ -213,6 +214,7 @@ class Decay final : public OutputSimulator {
     return true;
   }
   int simulations = 0, sensitivity_calls = 0;
+  double sensitivity_offset = 0.0;  // added to the outputs of a sensitivity run
   std::vector<VectorX> simulation_points, sensitivity_points;
 
  private:
@@ -290,6 +292,34 @@ TEST(OutputError, FarFromTheOptimumATrialPointIsSimulatedTogetherWithItsSensitiv
   EXPECT_EQ(duplicates[1], 0);
   EXPECT_LT(runs[1], runs[0]);
   EXPECT_LT((results[1].theta - results[0].theta).norm(), 1e-10);
+}
+
+TEST(OutputError, AnAcceptedPointKeepsTheCostOfItsPlainSimulation) {
+  // A sensitivity run whose outputs are off by a little, as the flight's (it integrates the
+  // states along other steps): the cost of a point simulated plainly must stay that one when
+  // its sensitivities are run, or the trial points next to it are judged against another cost.
+  Decay sim;
+  const MatrixX Y = noisy_decay(sim, 5);
+  sim.sensitivity_offset = 0.003;  // a third of the noise, on every sample
+  OutputErrorOptions o;
+  o.R = VectorX::Constant(1, 1e-4);
+  o.estimate_R = false;
+  o.decrement_tolerance = 0.05;  // no speculation: every trial point is simulated plainly first
+  const EstimationResult r = estimate_output_error(sim, Y, (VectorX(2) << 1.0, 0.3).finished(), o);
+  ASSERT_TRUE(r.converged) << r.message;
+  auto plain_cost = [&](const VectorX& theta) {  // -log L without the 2 pi term
+    MatrixX Yr;
+    sim.simulate(theta, Yr);
+    return 0.5 * (Y - Yr).squaredNorm() / 1e-4 + 0.5 * 50 * std::log(1e-4);
+  };
+  int checked = 0;
+  for (const IterationInfo& it : r.history)
+    if (it.iteration > 0 && it.step_accepted) {  // the start point is simulated with its sensitivities
+      EXPECT_NEAR(it.cost, plain_cost(it.theta), 1e-9) << "iteration " << it.iteration;
+      ++checked;
+    }
+  EXPECT_GT(checked, 1);
+  EXPECT_NEAR(r.cost, plain_cost(r.theta), 1e-9);
 }
 
 TEST(OutputError, GaussNewtonDecrementEndsTheRunWithoutMovingTheEstimate) {

@@ -73,14 +73,17 @@ class ModelCost final : public ceres::CostFunction {
     }
   }
 
-  // r and dr/dtheta at theta; false if not evaluable.
-  // Ceres asks for the Jacobian at the same point more than once: reuse it.
+  // r and dr/dtheta at theta; false if not evaluable. Ceres asks for the Jacobian at the
+  // same point more than once: reuse it. A point first simulated plainly keeps that r: a
+  // sensitivity run integrates the states along other steps, and its cost may differ by
+  // more than what is left to gain near the optimum (docs/estimation.md, "One cost").
   bool jacobian(const VectorX& theta, VectorX& r, MatrixX& J) const {
     if (last_J_theta_.size() == theta.size() && last_J_theta_ == theta) {
       r = last_J_r_;
       J = last_J_;
       return true;
     }
+    const bool simulated = last_theta_.size() == theta.size() && last_theta_ == theta;
     bool ok;
     if (options_.use_sensitivities && model_.jacobian(theta, r, J))
       ok = r.allFinite() && J.allFinite();
@@ -88,6 +91,7 @@ class ModelCost final : public ceres::CostFunction {
       ok = evaluate(theta, r, false) && residual_jacobian(model_, clones_, theta, r, options_, scale_, J) &&
            J.allFinite();
     if (ok) {
+      if (simulated) r = last_r_;
       last_J_theta_ = theta;
       last_J_r_ = r;
       last_J_ = J;
@@ -165,7 +169,8 @@ class ProgressRelay final : public ceres::IterationCallback {
     info.theta = theta_;
     const bool moved = s.iteration == 0 || s.step_is_successful;
     const double speculation = options_.speculation_decrement;
-    if ((options_.decrement_tolerance > 0.0 || speculation > 0.0) && moved) info.decrement = decrement();
+    if ((options_.decrement_tolerance > 0.0 || options_.rejected_step_decrement > 0.0 || speculation > 0.0) && moved)
+      info.decrement = decrement();
     // After a rejected step LM's model has just been wrong: no speculation until one is accepted.
     cost_.speculate = moved && speculation > 0.0 && info.decrement > speculation;
     result_.history.push_back(info);
@@ -186,6 +191,8 @@ class ProgressRelay final : public ceres::IterationCallback {
     // noise exceeds what is left to gain, LM only tries ever shorter steps that the
     // noise rejects (docs/estimation.md, "Convergence").
     if (info.decrement < options_.decrement_tolerance || newly_pinned_) return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    if (moved) current_decrement_ = info.decrement;
+    else if (current_decrement_ < options_.rejected_step_decrement) return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
     return ceres::SOLVER_CONTINUE;
   }
   std::exception_ptr error;
@@ -223,6 +230,7 @@ class ProgressRelay final : public ceres::IterationCallback {
   const std::vector<int>& held_;
   int n_held_;                  // parameters that may be held (active_bounds)
   bool newly_pinned_ = false;
+  double current_decrement_ = NAN;  // at the last accepted point
   const ProgressCallback& progress_;
   EstimationResult& result_;
 };

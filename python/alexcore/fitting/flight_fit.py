@@ -176,6 +176,7 @@ def estimator_options(fitted, channels, recs, theta0, bounds, max_iterations, n_
     opts.max_outer_iterations = int(cfg["max_noise_updates"])
     opts.tolerance = float(cfg["tolerance"])
     opts.decrement_tolerance = float(cfg["decrement_tolerance"])
+    opts.rejected_step_decrement = float(cfg["rejected_step_decrement"])
     opts.speculation_decrement = float(cfg["speculation_decrement"])
     opts.fd_step = float(cfg["fd_step"])
     opts.n_threads = int(n_threads)
