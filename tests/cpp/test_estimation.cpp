@@ -1,9 +1,11 @@
 // A C++ linear state-space model recovered by output error (serial and with
 // parallel finite differences over clones), over two stacked records, and by
 // filter error with process noise; Cramer-Rao rank handling; chi-square.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -198,11 +200,13 @@ class Decay final : public OutputSimulator {
   void simulate(const VectorX& th, MatrixX& Y) override {
     ++simulations;
     simulation_points.push_back(th);
+    runs.emplace_back(th, false);
     outputs(th, Y);
   }
   bool sensitivities(const VectorX& th, MatrixX& Y, std::vector<MatrixX>& dY) override {
     ++sensitivity_calls;
     sensitivity_points.push_back(th);
+    runs.emplace_back(th, true);
     outputs(th, Y);
     Y.array() += sensitivity_offset;
     dY.assign(2, MatrixX(50, 1));
@@ -216,6 +220,7 @@ class Decay final : public OutputSimulator {
   int simulations = 0, sensitivity_calls = 0;
   double sensitivity_offset = 0.0;  // added to the outputs of a sensitivity run
   std::vector<VectorX> simulation_points, sensitivity_points;
+  std::vector<std::pair<VectorX, bool>> runs;  // every run in order: theta, with sensitivities
 
  private:
   static void outputs(const VectorX& th, MatrixX& Y) {
@@ -294,32 +299,50 @@ TEST(OutputError, FarFromTheOptimumATrialPointIsSimulatedTogetherWithItsSensitiv
   EXPECT_LT((results[1].theta - results[0].theta).norm(), 1e-10);
 }
 
-TEST(OutputError, AnAcceptedPointKeepsTheCostOfItsPlainSimulation) {
+TEST(OutputError, EveryPointKeepsTheCostOfItsFirstSimulation) {
   // A sensitivity run whose outputs are off by a little, as the flight's (it integrates the
-  // states along other steps): the cost of a point simulated plainly must stay that one when
-  // its sensitivities are run, or the trial points next to it are judged against another cost.
-  Decay sim;
-  const MatrixX Y = noisy_decay(sim, 5);
-  sim.sensitivity_offset = 0.003;  // a third of the noise, on every sample
-  OutputErrorOptions o;
-  o.R = VectorX::Constant(1, 1e-4);
-  o.estimate_R = false;
-  o.decrement_tolerance = 0.05;  // no speculation: every trial point is simulated plainly first
-  const EstimationResult r = estimate_output_error(sim, Y, (VectorX(2) << 1.0, 0.3).finished(), o);
-  ASSERT_TRUE(r.converged) << r.message;
-  auto plain_cost = [&](const VectorX& theta) {  // -log L without the 2 pi term
-    MatrixX Yr;
-    sim.simulate(theta, Yr);
-    return 0.5 * (Y - Yr).squaredNorm() / 1e-4 + 0.5 * 50 * std::log(1e-4);
-  };
-  int checked = 0;
-  for (const IterationInfo& it : r.history)
-    if (it.iteration > 0 && it.step_accepted) {  // the start point is simulated with its sensitivities
-      EXPECT_NEAR(it.cost, plain_cost(it.theta), 1e-9) << "iteration " << it.iteration;
-      ++checked;
+  // states along other steps): a point's cost must stay that of its first run, plain or with
+  // sensitivities, or trial points next to it are judged against another cost. Unbounded,
+  // trial points are simulated plainly first; bounded, Ceres' line search asks for their
+  // gradient first.
+  for (const bool bounded : {false, true}) {
+    Decay sim;
+    const MatrixX Y = noisy_decay(sim, 5);
+    sim.sensitivity_offset = 0.003;  // a third of the noise, on every sample
+    OutputErrorOptions o;
+    o.R = VectorX::Constant(1, 1e-4);
+    o.estimate_R = false;
+    o.decrement_tolerance = 0.05;
+    if (bounded) {
+      o.lower = VectorX::Constant(2, 0.0);
+      o.upper = VectorX::Constant(2, 10.0);
     }
-  EXPECT_GT(checked, 1);
-  EXPECT_NEAR(r.cost, plain_cost(r.theta), 1e-9);
+    const EstimationResult r = estimate_output_error(sim, Y, (VectorX(2) << 1.0, 0.3).finished(), o);
+    ASSERT_TRUE(r.converged) << r.message;
+    const std::vector<std::pair<VectorX, bool>> runs = sim.runs;  // before plain_cost adds to them
+    auto cost = [&](const VectorX& theta, bool sensitivities) {  // -log L without the 2 pi term
+      const MatrixX Yr = (Y.array() - theta[0] * (-theta[1] * 0.1 * Eigen::ArrayXd::LinSpaced(50, 0, 49)).exp() -
+                          (sensitivities ? sim.sensitivity_offset : 0.0)).matrix();
+      return 0.5 * Yr.squaredNorm() / 1e-4 + 0.5 * 50 * std::log(1e-4);
+    };
+    int plain_first = 0, sensitivities_first = 0;
+    for (const IterationInfo& it : r.history) {
+      if (!it.step_accepted) continue;
+      const auto first = std::find_if(runs.begin(), runs.end(), [&](const auto& x) { return x.first == it.theta; });
+      ASSERT_NE(first, runs.end()) << "iteration " << it.iteration;
+      EXPECT_NEAR(it.cost, cost(it.theta, first->second), 1e-9) << "iteration " << it.iteration << ", bounded " << bounded;
+      ++(first->second ? sensitivities_first : plain_first);
+    }
+    // Nor is a point simulated plainly once its sensitivities have been run (which would give
+    // it a second cost); the last run is the estimate's outputs, after the fit.
+    for (size_t i = 0; i < runs.size(); ++i)
+      for (size_t k = i + 1; runs[i].second && k + 1 < runs.size(); ++k)
+        EXPECT_FALSE(!runs[k].second && runs[k].first == runs[i].first) << "run " << k << ", bounded " << bounded;
+    // Both kinds of first run occur: the start has its sensitivities run first (always needed).
+    EXPECT_GT(sensitivities_first, 0) << "bounded " << bounded;
+    if (!bounded) EXPECT_GT(plain_first, 1);
+    if (bounded) EXPECT_GT(sensitivities_first, 1);
+  }
 }
 
 TEST(OutputError, GaussNewtonDecrementEndsTheRunWithoutMovingTheEstimate) {

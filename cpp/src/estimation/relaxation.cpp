@@ -73,37 +73,42 @@ class ModelCost final : public ceres::CostFunction {
     }
   }
 
-  // r and dr/dtheta at theta; false if not evaluable. Ceres asks for the Jacobian at the
-  // same point more than once: reuse it. A point first simulated plainly keeps that r: a
-  // sensitivity run integrates the states along other steps, and its cost may differ by
-  // more than what is left to gain near the optimum (docs/estimation.md, "One cost").
+  // r and dr/dtheta at theta; false if not evaluable. A point keeps the r of its first
+  // simulation, plain or with sensitivities: the two integrate the states along other steps,
+  // and their costs may differ by more than what is left to gain near the optimum
+  // (docs/estimation.md, "One cost"). Ceres asks for the Jacobian at the same point more
+  // than once, and on a bounded problem its line search asks for the gradient at a trial
+  // point before the cost there: reuse both.
   bool jacobian(const VectorX& theta, VectorX& r, MatrixX& J) const {
-    if (last_J_theta_.size() == theta.size() && last_J_theta_ == theta) {
+    if (same(last_J_theta_, theta)) {
       r = last_J_r_;
       J = last_J_;
       return true;
     }
-    const bool simulated = last_theta_.size() == theta.size() && last_theta_ == theta;
     bool ok;
     if (options_.use_sensitivities && model_.jacobian(theta, r, J))
       ok = r.allFinite() && J.allFinite();
     else
       ok = evaluate(theta, r, false) && residual_jacobian(model_, clones_, theta, r, options_, scale_, J) &&
            J.allFinite();
-    if (ok) {
-      if (simulated) r = last_r_;
-      last_J_theta_ = theta;
-      last_J_r_ = r;
-      last_J_ = J;
+    if (!ok) return false;
+    if (same(last_theta_, theta)) {
+      r = last_r_;
+    } else {
+      last_theta_ = theta;
+      last_r_ = r;
     }
-    return ok;
+    last_J_theta_ = theta;
+    last_J_r_ = r;
+    last_J_ = J;
+    return true;
   }
 
   // Ceres evaluates the accepted point twice (without, then with the Jacobian): reuse r.
   // While speculating, r comes with the model's sensitivities, kept for the Jacobian.
   bool evaluate(const VectorX& theta, VectorX& r) const { return evaluate(theta, r, speculate); }
   bool evaluate(const VectorX& theta, VectorX& r, bool with_sensitivities) const {
-    if (last_theta_.size() == theta.size() && last_theta_ == theta) {
+    if (same(last_theta_, theta)) {
       r = last_r_;
       return true;
     }
@@ -135,6 +140,7 @@ class ModelCost final : public ceres::CostFunction {
   bool speculate = true;  // the start point's Jacobian is always needed
 
  private:
+  static bool same(const VectorX& a, const VectorX& theta) { return a.size() == theta.size() && a == theta; }
   bool reject(const VectorX& theta) const {
     ++rejected;
     last_rejected = theta;
