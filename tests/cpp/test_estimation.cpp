@@ -222,7 +222,6 @@ class Decay final : public OutputSimulator {
   std::vector<VectorX> simulation_points, sensitivity_points;
   std::vector<std::pair<VectorX, bool>> runs;  // every run in order: theta, with sensitivities
 
- private:
   static void outputs(const VectorX& th, MatrixX& Y) {
     Y.resize(50, 1);
     for (int k = 0; k < 50; ++k) Y(k, 0) = th[0] * std::exp(-th[1] * 0.1 * k);
@@ -319,11 +318,12 @@ TEST(OutputError, EveryPointKeepsTheCostOfItsFirstSimulation) {
     }
     const EstimationResult r = estimate_output_error(sim, Y, (VectorX(2) << 1.0, 0.3).finished(), o);
     ASSERT_TRUE(r.converged) << r.message;
-    const std::vector<std::pair<VectorX, bool>> runs = sim.runs;  // before plain_cost adds to them
+    const std::vector<std::pair<VectorX, bool>>& runs = sim.runs;
     auto cost = [&](const VectorX& theta, bool sensitivities) {  // -log L without the 2 pi term
-      const MatrixX Yr = (Y.array() - theta[0] * (-theta[1] * 0.1 * Eigen::ArrayXd::LinSpaced(50, 0, 49)).exp() -
-                          (sensitivities ? sim.sensitivity_offset : 0.0)).matrix();
-      return 0.5 * Yr.squaredNorm() / 1e-4 + 0.5 * 50 * std::log(1e-4);
+      MatrixX Yr;
+      Decay::outputs(theta, Yr);
+      if (sensitivities) Yr.array() += sim.sensitivity_offset;
+      return 0.5 * (Y - Yr).squaredNorm() / 1e-4 + 0.5 * 50 * std::log(1e-4);
     };
     int plain_first = 0, sensitivities_first = 0;
     for (const IterationInfo& it : r.history) {

@@ -28,8 +28,7 @@ struct EstimatorOptions {
   // it against, so that the next run holds it.
   double decrement_tolerance = 0.0;
   // And at a rejected step when the current point's decrement is below this: near the
-  // optimum a simulated cost's own noise (up to ~10 units with stiff filter states) rejects
-  // the steps, not LM's model. 0: off.
+  // optimum a simulated cost's own noise rejects the steps, not LM's model. 0: off.
   double rejected_step_decrement = 0.0;
   // A trial point is evaluated together with the model's sensitivities (one
   // sensitivity run, not a simulation now and a sensitivity run again once
