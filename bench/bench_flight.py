@@ -4,7 +4,8 @@ sensor channel evaluated at 50 Hz (the noise-free C++ sensor model on all
 6001 samples, video channels included). The trim is set-up and not timed.
 
 Prints the wall time of the DAE simulation, of the sensor model and their sum
-(the best of 3 runs), the real-time factor, and the DAE statistics; then the
+(the best of 3 runs), the real-time factor, and the DAE statistics; the same
+with the difference-quotient iteration matrix as the baseline; then the
 same flight (the DAE alone) from C++ without Python, when build/bench/bench_dae
 is built (`bash scripts/bench.sh bench_dae`).
 
@@ -23,9 +24,9 @@ from state_file import BENCH_DAE, run_bench_dae
 RUNS = 3
 
 
-def fly(flight, t, dl, dr, trim, meta):
+def fly(flight, t, dl, dr, trim, meta, iteration_matrix="analytic"):
     t0 = time.perf_counter()
-    traj = flight.simulate(t, dl, dr, x0=trim)
+    traj = flight.simulate(t, dl, dr, x0=trim, iteration_matrix=iteration_matrix)
     t1 = time.perf_counter()
     ac.measure_trajectory(flight.description, traj.q, traj.v, traj.vdot, meta)
     t2 = time.perf_counter()
@@ -36,7 +37,7 @@ def cpp_flight(flight, t, dl, dr, trim):
     """The DAE of the same flight by the C++ benchmark executable: its system, trim and card A."""
     line = run_bench_dae(flight.system, trim.q, trim.v, flight.parameter_vector(), t[-1] - t[0],
                          flight.input_table(t, dl, dr))
-    print(f"  C++ without Python (best of 5): {line}" if line else
+    print("  C++ without Python (best of 5):\n    " + line.replace("\n", "\n    ") if line else
           f"(C++ executable {BENCH_DAE} not built: bash scripts/bench.sh bench_dae)")
 
 
@@ -63,6 +64,12 @@ def main():
     print(f"  DAE stats: {s.steps} steps, {s.residual_evals} residual evaluations, "
           f"{s.jacobian_evals} Jacobian evaluations, {s.error_test_fails} error-test and "
           f"{s.nonlinear_fails} nonlinear failures")
+    base = min((fly(flight, t, dl, dr, trim, meta, "differences") for _ in range(RUNS)), key=lambda r: r["total"])
+    b = base["stats"]
+    print(f"  baseline, the difference-quotient iteration matrix: DAE {base['dae']:.3f} s wall, total "
+          f"{base['total']:.3f} s; {b.steps} steps, {b.residual_evals} residual evaluations, {b.jacobian_evals} "
+          f"Jacobian evaluations, {b.error_test_fails} error-test and {b.nonlinear_fails} nonlinear failures")
+    print(f"  analytic / difference-quotient DAE wall time: {best['dae'] / base['dae']:.2f}")
     cpp_flight(flight, t, dl, dr, trim)
     print(f"target >= 2000x real time (issue 15): {'met' if rtf >= 2000 else 'NOT met'} ({rtf:.0f}x)")
 

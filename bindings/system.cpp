@@ -110,7 +110,18 @@ void bind_system(nb::module_& m) {
       .def_rw("initial_step", &SimulationOptions::initial_step)
       .def_rw("max_steps", &SimulationOptions::max_steps)
       .def_rw("max_wall_s", &SimulationOptions::max_wall_s)
-      .def_rw("newton_coefficient", &SimulationOptions::newton_coefficient);
+      .def_rw("newton_coefficient", &SimulationOptions::newton_coefficient)
+      .def_prop_rw("iteration_matrix",
+          [](const SimulationOptions& o) {
+            return std::string(o.iteration_matrix == IterationMatrix::Analytic ? "analytic" : "differences");
+          },
+          [](SimulationOptions& o, const std::string& name) {
+            if (name == "analytic") o.iteration_matrix = IterationMatrix::Analytic;
+            else if (name == "differences") o.iteration_matrix = IterationMatrix::DifferenceQuotients;
+            else throw nb::value_error(("iteration_matrix must be 'analytic' or 'differences', not '" + name + "'").c_str());
+          },
+          "How IDAS' iteration matrix is made: 'analytic' (multibody derivatives, the force elements "
+          "differenced alone) or 'differences' (difference quotients of the whole residual, the reference).");
 
   // Results as read-only fields, as Pinocchio binds Data: the arrays are views
   // of the C++ result (F order, like Eigen), kept alive by it. lambda is a

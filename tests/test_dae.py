@@ -277,3 +277,27 @@ def test_modes_command_writes_json(tmp_path):
     assert main(["modes", "--json", str(out)]) == 0
     data = json.loads(out.read_text())
     assert all({"freq_hz", "damping", "label"} <= set(d) for d in data)
+
+
+def test_both_iteration_matrices_fly_the_same_flight():
+    """The analytic iteration matrix and the difference quotients of the whole residual
+    integrate card A's first 20 s to within the integrator's own error of each
+    other (rtol 1e-6 moves the step sequence, so not bit for bit), and the analytic
+    one spends no residuals on its matrices."""
+    from alexcore.mechanics.flight import Flight
+    from alexcore.records.synthetic import _flight_plan
+    from alexcore.records.sensors import record_meta_template
+    t, dl, dr, _, heading, _, _ = _flight_plan("A", None, None, record_meta_template())
+    keep = t <= 20.0
+    flight = Flight.build()
+    trim = flight.trim(float(dl[0]), float(dr[0]), heading=heading)
+    runs = {m: flight.simulate(t[keep], dl[keep], dr[keep], x0=trim, iteration_matrix=m)
+            for m in ("analytic", "differences")}
+    for field, tol in (("q", 1e-4), ("v", 2e-3)):
+        a, b = getattr(runs["analytic"], field), getattr(runs["differences"], field)
+        assert np.max(np.abs(a - b) / np.maximum(np.abs(b).max(axis=0), 1e-3)) < tol
+    a, b = runs["analytic"].stats, runs["differences"].stats
+    # Per step the difference run adds ~41 residuals per matrix; the analytic run none.
+    assert b.residual_evals - a.residual_evals > 30 * b.jacobian_evals
+    with pytest.raises(ValueError, match="iteration_matrix must be 'analytic' or 'differences'"):
+        flight.simulate(t[keep], dl[keep], dr[keep], x0=trim, iteration_matrix="exact")

@@ -144,4 +144,71 @@ void constraint_bias(const System& sys, const Data& d, const VectorX& q, const V
   }
 }
 
+void constraint_velocity(const System& sys, const Data& d, const VectorX& q, const VectorX& v, VectorX& gv) {
+  gv.resize(sys.n_constraint_rows());
+  int row = 0;
+  for (const Constraint& c : sys.constraints) {
+    if (c.user) {
+      gv.segment(row, c.user->rows) = c.user->G(normalize(sys.model, q)) * v;
+      row += c.user->rows;
+      continue;
+    }
+    for (const Primitive& pr : c.parts) {
+      const Vector3 dv = world_point_velocity(d, pr.body_a, pr.a) - world_point_velocity(d, pr.body_b, pr.b);
+      switch (pr.type) {
+        case PrimitiveType::Coincident:
+          gv.segment<3>(row) = dv;
+          break;
+        case PrimitiveType::Distance:
+          gv[row] = (world_point(d, pr.body_a, pr.a) - world_point(d, pr.body_b, pr.b)).dot(dv);
+          break;
+        case PrimitiveType::Perpendicular: {
+          const Vector3 u = world_dir(d, pr.body_a, pr.a), w = world_dir(d, pr.body_b, pr.b);
+          gv[row] = world_omega(d, pr.body_a).cross(u).dot(w) + u.dot(world_omega(d, pr.body_b).cross(w));
+          break;
+        }
+      }
+      row += pr.rows();
+    }
+  }
+}
+
+void constraint_forces(const System& sys, const Data& d, const VectorX& q, const Eigen::Ref<const VectorX>& lambda,
+                       std::vector<Force>& fext, VectorX& tau) {
+  int row = 0;
+  const auto add_moment = [&](int body, const Vector3& m_world) {
+    if (body >= 0) fext[body].tail<3>() += d.oMi[body].R.transpose() * m_world;
+  };
+  for (const Constraint& c : sys.constraints) {
+    if (c.user) {
+      tau.noalias() += c.user->G(normalize(sys.model, q)).transpose() * lambda.segment(row, c.user->rows);
+      row += c.user->rows;
+      continue;
+    }
+    for (const Primitive& pr : c.parts) {
+      switch (pr.type) {
+        case PrimitiveType::Coincident: {
+          const Vector3 f = lambda.segment<3>(row);
+          add_point_force(d, pr.body_a, pr.a, f, fext);
+          add_point_force(d, pr.body_b, pr.b, -f, fext);
+          break;
+        }
+        case PrimitiveType::Distance: {
+          const Vector3 f = lambda[row] * (world_point(d, pr.body_a, pr.a) - world_point(d, pr.body_b, pr.b));
+          add_point_force(d, pr.body_a, pr.a, f, fext);
+          add_point_force(d, pr.body_b, pr.b, -f, fext);
+          break;
+        }
+        case PrimitiveType::Perpendicular: {
+          const Vector3 m = lambda[row] * world_dir(d, pr.body_a, pr.a).cross(world_dir(d, pr.body_b, pr.b));
+          add_moment(pr.body_a, m);
+          add_moment(pr.body_b, -m);
+          break;
+        }
+      }
+      row += pr.rows();
+    }
+  }
+}
+
 }  // namespace alexcore

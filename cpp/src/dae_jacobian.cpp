@@ -6,6 +6,22 @@
 
 namespace alexcore {
 
+void dae_multiplier_columns(const DaeWorkspace& ws, const double* y, const MatrixX& G, Eigen::Map<MatrixX>& jac) {
+  // dF_v/dlambda = -G^T,  dF_q/dmu_g = T(q) G^T,  dF_q/dmu_quat = -quat.
+  const DaeLayout& L = ws.layout;
+  const Eigen::Map<const VectorX> q(y, L.nq);
+  if (L.nc > 0) jac.block(L.iv(), L.ilambda(), L.nv, L.nc) = -G.transpose();
+  VectorX w(L.nv);
+  for (int i = 0; i < L.nc; ++i) {
+    w = G.row(i).transpose();
+    tangent_apply(ws.sys.model, q, w, jac.col(L.imu() + i).head(L.nq));
+  }
+  for (int k = 0; k < L.nquat; ++k) {
+    const int o = L.quat_offsets[k];
+    jac.col(L.imu() + L.nc + k).segment<4>(o) = -q.segment<4>(o);
+  }
+}
+
 bool dae_jacobian(DaeWorkspace& ws, double t, double cj, double h, const double* y, const double* yp,
                   const double* r, const double* ewt, double* J) {
   const DaeLayout& L = ws.layout;
@@ -31,22 +47,12 @@ bool dae_jacobian(DaeWorkspace& ws, double t, double cj, double h, const double*
     ws.ypj[j] = yp[j];
   }
 
-  // Multiplier columns: F is linear in lambda and mu and free of their rates.
-  //   dF_v/dlambda = -G^T,  dF_q/dmu_g = T(q) G^T,  dF_q/dmu_quat = -quat.
   if (L.nc > 0) {
     ws.q = Eigen::Map<const VectorX>(y, L.nq);
     forward_kinematics(ws.sys.model, ws.data, ws.q);
     constraint_jacobian(ws.sys, ws.data, ws.q, ws.G);
-    jac.block(L.iv(), L.ilambda(), L.nv, L.nc) = -ws.G.transpose();
-    for (int i = 0; i < L.nc; ++i) {
-      ws.w = ws.G.row(i).transpose();
-      tangent_apply(ws.sys.model, ws.q, ws.w, jac.col(L.imu() + i).head(L.nq));
-    }
   }
-  for (int k = 0; k < L.nquat; ++k) {
-    const int o = L.quat_offsets[k];
-    jac.col(L.imu() + L.nc + k).segment<4>(o) = -Eigen::Map<const VectorX>(y, L.nq).segment<4>(o);
-  }
+  dae_multiplier_columns(ws, y, ws.G, jac);
   return jac.allFinite();
 }
 

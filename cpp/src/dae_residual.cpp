@@ -1,4 +1,5 @@
 #include <cmath>
+#include <sstream>
 
 #include "alexcore/algorithms.hpp"
 #include "alexcore/dae.hpp"
@@ -15,7 +16,7 @@ DaeLayout::DaeLayout(const System& sys)
 }
 
 DaeWorkspace::DaeWorkspace(const System& s, const VectorX& params, const InputTable& in)
-    : sys(s), p(params), inputs(in), layout(s), data(s.model), fext(s.model.nbodies(), Force::Zero()) {
+    : sys(s), p(params), inputs(in), layout(s), data(s.model), fext(s.model.nbodies(), Force::Zero()), analytic(s) {
   const int nq = layout.nq, nv = layout.nv;
   tau_f.setZero(nv);
   q.setZero(nq);
@@ -118,6 +119,40 @@ void constraint_drift(const System& sys, const VectorX& g, double& metres, doubl
       row += pr.rows();
     }
   }
+}
+
+std::string dae_variable_name(const System& sys, const DaeLayout& L, int i) {
+  std::ostringstream out;
+  if (i < L.ilambda()) {
+    const bool in_v = i >= L.iv();
+    for (const Joint& j : sys.model.joints) {
+      const int start = in_v ? L.iv() + j.idx_v : j.idx_q, n = in_v ? j.nv : j.nq;
+      if (i < L.iz() && i >= start && i < start + n) {
+        out << (in_v ? "v[" : "q[") << i - start << "] of joint '" << j.name << "'";
+        return out.str();
+      }
+    }
+    int k = i - L.iz();
+    if (sys.actuator && k < sys.actuator->n_aux()) {
+      out << "actuator state " << k;
+      return out.str();
+    }
+    k -= sys.actuator ? sys.actuator->n_aux() : 0;
+    for (const auto& e : sys.forces) {
+      if (k < e->n_aux()) {
+        out << "auxiliary state " << k << " of force element '" << e->name << "'";
+        return out.str();
+      }
+      k -= e->n_aux();
+    }
+  } else if (i < L.imu() + L.nc) {
+    const bool mu = i >= L.imu();
+    out << (mu ? "mu" : "lambda") << " of constraint '"
+        << constraint_row_name(sys, i - (mu ? L.imu() : L.ilambda())) << "'";
+    return out.str();
+  }
+  out << "quaternion multiplier " << i - L.imu() - L.nc;
+  return out.str();
 }
 
 }  // namespace alexcore

@@ -64,7 +64,8 @@ struct IdaRun {
   SensitivityCorrectorTest sensitivity_test;
   void* mem = nullptr;  // for the error weights and step size the Jacobian needs
   N_Vector ewt = nullptr;
-  IdaRun(const System& s, const VectorX& p, const InputTable& in) : ws(s, p, in) {}
+  IterationMatrix iteration_matrix;
+  IdaRun(const System& s, const VectorX& p, const InputTable& in, IterationMatrix m) : ws(s, p, in), iteration_matrix(m) {}
 };
 
 int residual_fn(sunrealtype t, N_Vector y, N_Vector yp, N_Vector r, void* user) {
@@ -100,15 +101,39 @@ int sensitivity_residual_fn(int ns, sunrealtype t, N_Vector y, N_Vector yp, N_Ve
   }
   try {
     const bool ok = dae_sensitivity_residual(run->ws, t, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
-                                             N_VGetArrayPointer(r),
-                                             run->sensitivity_parameters, run->sensitivity_steps, s.data(), sp.data(),
-                                             out.data());
+                                             N_VGetArrayPointer(r), run->sensitivity_parameters,
+                                             run->sensitivity_steps, s.data(), sp.data(), out.data());
     return ok ? 0 : 1;
   } catch (const std::exception& e) {
     run->callback_error = e.what();
     return -1;
   }
 }
+
+#ifndef NDEBUG
+// Debug builds: the analytic iteration matrix against the difference quotients
+// of the whole residual, entry by entry (the quotients' own error allowed).
+void check_against_differences(IdaRun& run, double t, double cj, double h, N_Vector y, N_Vector yp, N_Vector r,
+                               const double* J) {
+  const DaeLayout& L = run.ws.layout;
+  const int N = L.size();
+  MatrixX reference(N, N);
+  if (!dae_jacobian(run.ws, t, cj, h, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), N_VGetArrayPointer(r),
+                    N_VGetArrayPointer(run.ewt), reference.data()))
+    return;
+  const Eigen::Map<const MatrixX> analytic(J, N, N);
+  const VectorX row_scale = reference.cwiseAbs().rowwise().maxCoeff().array() + 1.0;
+  Eigen::Index i, j;
+  const double worst = ((analytic - reference).cwiseAbs().array().colwise() / row_scale.array()).maxCoeff(&i, &j);
+  if (worst > 1e-3) {
+    std::ostringstream m;
+    m << "at t = " << t << " s the analytic iteration matrix disagrees with the difference quotients: d(equation of "
+      << dae_variable_name(run.ws.sys, L, static_cast<int>(i)) << ")/d(" << dae_variable_name(run.ws.sys, L, static_cast<int>(j))
+      << ") is " << analytic(i, j) << " against " << reference(i, j);
+    throw SimulationError(m.str());
+  }
+}
+#endif
 
 int jacobian_fn(sunrealtype t, sunrealtype cj, N_Vector y, N_Vector yp, N_Vector r, SUNMatrix J, void* user,
                 N_Vector, N_Vector, N_Vector) {
@@ -117,8 +142,16 @@ int jacobian_fn(sunrealtype t, sunrealtype cj, N_Vector y, N_Vector yp, N_Vector
   IDAGetCurrentStep(run->mem, &h);
   IDAGetErrWeights(run->mem, run->ewt);
   try {
-    return dae_jacobian(run->ws, t, cj, h, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), N_VGetArrayPointer(r),
-                        N_VGetArrayPointer(run->ewt), SUNDenseMatrix_Data(J)) ? 0 : 1;
+    const bool ok = run->iteration_matrix == IterationMatrix::Analytic
+                        ? dae_jacobian_analytic(run->ws, t, cj, h, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
+                                                N_VGetArrayPointer(run->ewt), SUNDenseMatrix_Data(J))
+                        : dae_jacobian(run->ws, t, cj, h, N_VGetArrayPointer(y), N_VGetArrayPointer(yp),
+                                       N_VGetArrayPointer(r), N_VGetArrayPointer(run->ewt), SUNDenseMatrix_Data(J));
+#ifndef NDEBUG
+    if (ok && run->iteration_matrix == IterationMatrix::Analytic)
+      check_against_differences(*run, t, cj, h, y, yp, r, SUNDenseMatrix_Data(J));
+#endif
+    return ok ? 0 : 1;
   } catch (const std::exception& e) {
     run->callback_error = e.what();
     return -1;
@@ -518,7 +551,7 @@ Trajectory simulate(const System& sys, const VectorX& params, const InputTable& 
                     const SensitivityRequest* sensitivity) {
   const auto wall0 = std::chrono::steady_clock::now();
   check_request(sys, params, inputs, t_out, opt, sensitivity);
-  IdaRun run(sys, params, inputs);
+  IdaRun run(sys, params, inputs, opt.iteration_matrix);
   set_deadline(run.ws, wall0, opt.max_wall_s);
   Ida ida;
   set_up_integrator(sys, params, inputs, x0, t_out[0], opt, run, ida);

@@ -22,6 +22,12 @@
 
 namespace alexcore {
 
+// How IDAS' iteration matrix is made: from the analytic multibody derivatives
+// with the force elements, constraint reactions and auxiliary rates
+// differenced alone (dae_jacobian_analytic), or from difference quotients of
+// the whole residual (dae_jacobian), kept as the reference.
+enum class IterationMatrix { Analytic, DifferenceQuotients };
+
 struct SimulationOptions {
   double rtol = 1e-6;
   double atol_q = 1e-8;   // positions [m], angles [rad], quaternions
@@ -31,6 +37,7 @@ struct SimulationOptions {
   long max_steps = 2'000'000;  // over the whole run
   double max_wall_s = 0.0;     // 0: no limit; else the run ends with SimulationError
   double newton_coefficient = 0.0;  // IDA's Newton convergence coefficient; 0: 1e-9 / rtol within [0.01, 0.33]
+  IterationMatrix iteration_matrix = IterationMatrix::Analytic;
 };
 
 struct SimulationStats {
@@ -85,6 +92,18 @@ struct DaeWorkspace {
   VectorX tau_f, u, g, q, v, qd, vd, w, zdot;
   VectorX yj, ypj, rj;  // the Jacobian's perturbed arguments and residual
   MatrixX G;
+  // dae_jacobian_analytic's: the body motions moved along one column, the
+  // parts of the residual that see them (at the base point and moved), and
+  // the tangent-space columns before they are mapped to q's coordinates.
+  struct Analytic {
+    explicit Analytic(const System& sys);
+    Data moved;
+    std::vector<int> column_body, subtree_end;  // the body a v-column moves; one past its subtree's last body
+    int moved_first = 0, moved_end = 0;         // the bodies moved now
+    std::vector<Force> fext_elements, fext_all, fext, of;
+    VectorX tau_elements, tau_all, tau, zdot, gv0, gv, u, z, q, v, torques;
+    MatrixX tangent, T, K;  // tangent: (nv + nz + 2 nc) x nv; q' = T v; K: the kinematic rows' q-derivative
+  } analytic;
   long evals = 0;
   std::chrono::steady_clock::time_point deadline;
   bool has_deadline = false;
@@ -111,6 +130,25 @@ bool dae_sensitivity_residual(DaeWorkspace& ws, double t, const double* y, const
 // Returns false if a residual is not finite.
 bool dae_jacobian(DaeWorkspace& ws, double t, double cj, double h, const double* y, const double* yp,
                   const double* r, const double* ewt, double* J);
+
+// The same matrix from rnea_derivatives and the joint motion columns; the
+// force elements, the constraint reactions and the auxiliary rates, which see
+// the bodies' poses, velocities and accelerations, by difference quotients of
+// those parts alone with the body motions moved to first order along each
+// column (docs/dae.md, "The iteration matrix"). Exact at mu_g = 0 (the GGL
+// multipliers' value on the solution): it leaves out the q-derivative of the
+// projection term T G^T mu_g.
+bool dae_jacobian_analytic(DaeWorkspace& ws, double t, double cj, double h, const double* y, const double* yp,
+                           const double* ewt, double* J);
+
+// The lambda and mu columns of the iteration matrix, exact in both methods
+// (F is linear in the multipliers and free of their rates); G is the
+// constraint Jacobian at y's q.
+void dae_multiplier_columns(const DaeWorkspace& ws, const double* y, const MatrixX& G, Eigen::Map<MatrixX>& J);
+
+// What entry i of the DAE vector (or row i of F) is, for messages: "v[2] of
+// joint 'canopy'", "auxiliary state 3 of force element 'apparent_mass'".
+std::string dae_variable_name(const System& sys, const DaeLayout& layout, int i);
 
 // Constraint violation of g in metres (coincidence, distance rows) and radians (perpendicularity rows).
 void constraint_drift(const System& sys, const VectorX& g, double& metres, double& radians);

@@ -202,6 +202,14 @@ void constraint_jacobian(const System& sys, const Data& data, const VectorX& q, 
 // gamma needs forward_kinematics(q, v, 0) (bias accelerations).
 void constraint_bias(const System& sys, const Data& data, const VectorX& q, const VectorX& v,
                      VectorX& gamma);
+// G v from the points' and axes' velocities (forward_kinematics(q, v) done),
+// without G: what the analytic iteration matrix differences along a column.
+void constraint_velocity(const System& sys, const Data& data, const VectorX& q, const VectorX& v, VectorX& gv);
+// The constraint reactions G^T lambda as body forces (body frames, at the body
+// origins, added to fext: -sum J^T fext = -G^T lambda) and, for user
+// constraints, as joint forces added to tau.
+void constraint_forces(const System& sys, const Data& data, const VectorX& q, const Eigen::Ref<const VectorX>& lambda,
+                       std::vector<Force>& fext, VectorX& tau);
 // Which constraint a row belongs to, for error messages.
 std::string constraint_row_name(const System& sys, int row);
 

@@ -61,7 +61,8 @@ class SystemDescription:
     def simulate(self, t_out, inputs: _core.InputTable | None = None, q0=None, v0=None,
                  params: dict | np.ndarray | None = None, system=None, **options) -> _core.Trajectory:
         """Integrate from (q0, v0) (default: design configuration at rest) and
-        sample at t_out. options: rtol, atol_q, atol_v, max_step, max_steps, max_wall_s, newton_coefficient."""
+        sample at t_out. options: rtol, atol_q, atol_v, max_step, max_steps, max_wall_s, newton_coefficient,
+        iteration_matrix ('analytic' or 'differences')."""
         system = system or self.system
         model = system.model
         t_out = np.asarray(t_out, dtype=float)
