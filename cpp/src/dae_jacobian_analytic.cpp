@@ -155,13 +155,7 @@ void linearize(DaeWorkspace& ws, double t, const double* y, const double* yp) {
   A.zdot.resize(L.nz);
 }
 
-// The bodies moved by e along v-coordinate c, as a q-direction (tangent) or a
-// v-direction with v' moved by cj times as much: the subtree below the column,
-// in world motions: pose twist J_c; velocity dV/dq_c or J_c; acceleration
-// dA/dq_c + g x J_c or dA/dv_c + cj J_c (g x J_c: rnea_derivatives' carry
-// the gravity). Body frames: pose by exp(e J_c) to first order, velocity by
-// Ad^-1 s1, acceleration by Ad^-1 (s2 + s1 x v_b), v_b the body's world
-// velocity. Bodies the previous call moved are put back first.
+// The moved bodies back at the base point.
 void put_back_bodies(DaeWorkspace& ws) {
   DaeWorkspace::Analytic& A = ws.analytic;
   for (int b = A.moved_first; b < A.moved_end; ++b) {
@@ -172,6 +166,13 @@ void put_back_bodies(DaeWorkspace& ws) {
   A.moved_first = A.moved_end = 0;
 }
 
+// The bodies moved by e along v-coordinate c, as a q-direction (tangent) or a
+// v-direction with v' moved by cj times as much: the subtree below the column,
+// in world motions: pose twist J_c; velocity dV/dq_c or J_c; acceleration
+// dA/dq_c + g x J_c or dA/dv_c + cj J_c (g x J_c: rnea_derivatives' carry
+// the gravity). Body frames: pose by exp(e J_c) to first order, velocity by
+// Ad^-1 s1, acceleration by Ad^-1 (s2 + s1 x v_b), v_b the body's world
+// velocity. The bodies moved before are put back first.
 void move_along_column(DaeWorkspace& ws, int c, bool q_direction, double cj, double e) {
   const Model& model = ws.sys.model;
   const Data& d = ws.data;
@@ -203,14 +204,15 @@ void move_along_column(DaeWorkspace& ws, int c, bool q_direction, double cj, dou
   }
 }
 
-// The change of the parts that see the bodies' motions, at `at` and (qc, vc,
-// u, zc, lambda_c when reactions), divided by e: the v rows (-J^T df -
+// The change of the parts that see the bodies' motions, at the moved bodies and
+// (qc, vc, u, zc, lambda_c when reactions), divided by e: the v rows (-J^T df -
 // dtau, at the base kinematics) and the z rows (-dphi) into out.
-void moved_parts(DaeWorkspace& ws, Data& at, double t, double e, const VectorX& qc, const VectorX& vc,
+void moved_parts(DaeWorkspace& ws, double t, double e, const VectorX& qc, const VectorX& vc,
                  const VectorX& u, const double* zc, const double* lambda_c, Eigen::Ref<VectorX> out) {
   const DaeLayout& L = ws.layout;
   const System& sys = ws.sys;
   DaeWorkspace::Analytic& A = ws.analytic;
+  Data& at = A.moved;
   apply_forces(sys, at, t, qc, vc, u, ws.p, A.fext, A.tau, zc);
   if (lambda_c) constraint_forces(sys, at, qc, Eigen::Map<const VectorX>(lambda_c, L.nc), A.fext, A.tau);
   const std::vector<Force>& f0 = lambda_c ? A.fext_all : A.fext_elements;
@@ -245,13 +247,12 @@ bool dae_jacobian_analytic(DaeWorkspace& ws, double t, double cj, double h, cons
   // q-columns, in the tangent space first: column c moves the subtree below it rigidly by J_c.
   A.tangent.resize(nv + nz + 2 * nc, nv);
   for (int c = 0; c < nv; ++c) {
-    int coord = 0;  // the coordinate whose weight scales the increment
-    for (const Joint& j : model.joints)
-      if (c >= j.idx_v && c < j.idx_v + j.nv) coord = j.idx_q + (c - j.idx_v);
+    const Joint& j = model.joints[A.column_body[c]];
+    const int coord = j.idx_q + (c - j.idx_v);  // the coordinate whose weight scales the increment
     const double inc = increment(y[coord], yp[coord], h, ewt[coord]);
     move_along_column(ws, c, true, cj, inc);
     A.q = q + inc * A.T.col(c);  // q moved along the column to first order
-    moved_parts(ws, A.moved, t, inc, A.q, v, ws.u, z, nc > 0 ? lambda : nullptr, A.tangent.col(c).head(nv + nz));
+    moved_parts(ws, t, inc, A.q, v, ws.u, z, nc > 0 ? lambda : nullptr, A.tangent.col(c).head(nv + nz));
     A.tangent.col(c).head(nv) += d.dtau_dq.col(c);
     if (nc > 0) {
       constraint_velocity(sys, A.moved, A.q, v, A.gv);
@@ -267,7 +268,7 @@ bool dae_jacobian_analytic(DaeWorkspace& ws, double t, double cj, double h, cons
     move_along_column(ws, c, false, cj, inc);
     A.v = v;
     A.v[c] += inc;
-    moved_parts(ws, A.moved, t, inc, q, A.v, ws.u, z, nullptr, jac.col(L.iv() + c).segment(L.iv(), nv + nz));
+    moved_parts(ws, t, inc, q, A.v, ws.u, z, nullptr, jac.col(L.iv() + c).segment(L.iv(), nv + nz));
   }
   jac.block(L.iv(), L.iv(), nv, nv) += d.dtau_dv + cj * d.M;
   if (nc > 0) jac.block(L.ilambda(), L.iv(), nc, nv) = ws.G;
@@ -280,7 +281,7 @@ bool dae_jacobian_analytic(DaeWorkspace& ws, double t, double cj, double h, cons
     const double inc = increment(z[k], yp[L.iz() + k], h, ewt[L.iz() + k]);
     A.z[k] += inc;
     effective_inputs(sys, ws.inputs, ws.p, t, A.z.data(), A.u);
-    moved_parts(ws, A.moved, t, inc, q, v, A.u, A.z.data(), nullptr, jac.col(L.iz() + k).segment(L.iv(), nv + nz));
+    moved_parts(ws, t, inc, q, v, A.u, A.z.data(), nullptr, jac.col(L.iz() + k).segment(L.iv(), nv + nz));
     A.z[k] = z[k];
   }
   if (nz > 0) jac.block(L.iz(), L.iz(), nz, nz).diagonal().array() += cj;
