@@ -40,10 +40,13 @@ DaeWorkspace::Analytic::Analytic(const System& sys) : moved(sys.model) {
 
 namespace {
 
-// IDA's difference increment for y_j (idaDlsDenseDQJac).
+// IDA's difference increment for y_j (idaDlsDenseDQJac), with its sign: along
+// the motion, so that at a kink (a clamp, the actuator's play) both matrices
+// take the same one-sided derivative.
 double increment(double y, double yp, double h, double ewt) {
   static const double srur = std::sqrt(std::numeric_limits<double>::epsilon());
-  return std::max(srur * std::max(std::abs(y), std::abs(h * yp)), 1.0 / ewt);
+  const double inc = std::max(srur * std::max(std::abs(y), std::abs(h * yp)), 1.0 / ewt);
+  return h * yp < 0 ? -inc : inc;
 }
 
 // tau = sum over bodies of J_b^T f_b, f body forces in body frames (base kinematics in d).

@@ -118,9 +118,11 @@ void check_against_differences(IdaRun& run, double t, double cj, double h, N_Vec
   const DaeLayout& L = run.ws.layout;
   const int N = L.size();
   MatrixX reference(N, N);
-  if (!dae_jacobian(run.ws, t, cj, h, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), N_VGetArrayPointer(r),
-                    N_VGetArrayPointer(run.ewt), reference.data()))
-    return;
+  const long evals = run.ws.evals;  // the check's residuals are not the run's
+  const bool ok = dae_jacobian(run.ws, t, cj, h, N_VGetArrayPointer(y), N_VGetArrayPointer(yp), N_VGetArrayPointer(r),
+                               N_VGetArrayPointer(run.ewt), reference.data());
+  run.ws.evals = evals;
+  if (!ok) return;
   const Eigen::Map<const MatrixX> analytic(J, N, N);
   const VectorX row_scale = reference.cwiseAbs().rowwise().maxCoeff().array() + 1.0;
   Eigen::Index i, j;
