@@ -6,6 +6,12 @@
 
 namespace alexcore {
 
+double dae_increment(double y, double yp, double h, double ewt) {
+  static const double srur = std::sqrt(std::numeric_limits<double>::epsilon());
+  const double inc = std::max(srur * std::max(std::abs(y), std::abs(h * yp)), 1.0 / ewt);
+  return h * yp < 0 ? -inc : inc;
+}
+
 void dae_multiplier_columns(const DaeWorkspace& ws, const double* y, const MatrixX& G, Eigen::Map<MatrixX>& jac) {
   // dF_v/dlambda = -G^T,  dF_q/dmu_g = T(q) G^T,  dF_q/dmu_quat = -quat.
   const DaeLayout& L = ws.layout;
@@ -31,14 +37,11 @@ bool dae_jacobian(DaeWorkspace& ws, double t, double cj, double h, const double*
 
   // Differential columns (q, v, z): IDA's own difference quotients, y_j and
   // y'_j moved together so that one residual gives dF/dy_j + cj dF/dy'_j.
-  const double srur = std::sqrt(std::numeric_limits<double>::epsilon());
   ws.yj = Eigen::Map<const VectorX>(y, N);
   ws.ypj = Eigen::Map<const VectorX>(yp, N);
   const Eigen::Map<const VectorX> r0(r, N);
   for (int j = 0; j < L.ilambda(); ++j) {
-    double inc = std::max(srur * std::max(std::abs(y[j]), std::abs(h * yp[j])), 1.0 / ewt[j]);
-    if (h * yp[j] < 0) inc = -inc;
-    inc = (y[j] + inc) - y[j];
+    const double inc = (y[j] + dae_increment(y[j], yp[j], h, ewt[j])) - y[j];
     ws.yj[j] += inc;
     ws.ypj[j] += cj * inc;
     if (!dae_residual(ws, t, ws.yj.data(), ws.ypj.data(), ws.rj.data())) return false;

@@ -40,15 +40,6 @@ DaeWorkspace::Analytic::Analytic(const System& sys) : moved(sys.model) {
 
 namespace {
 
-// IDA's difference increment for y_j (idaDlsDenseDQJac), with its sign: along
-// the motion, so that at a kink (a clamp, the actuator's play) both matrices
-// take the same one-sided derivative.
-double increment(double y, double yp, double h, double ewt) {
-  static const double srur = std::sqrt(std::numeric_limits<double>::epsilon());
-  const double inc = std::max(srur * std::max(std::abs(y), std::abs(h * yp)), 1.0 / ewt);
-  return h * yp < 0 ? -inc : inc;
-}
-
 // tau = sum over bodies of J_b^T f_b, f body forces in body frames (base kinematics in d).
 void joint_torques(const Model& model, const Data& d, const std::vector<Force>& f, std::vector<Force>& of,
                    VectorX& tau) {
@@ -252,7 +243,7 @@ bool dae_jacobian_analytic(DaeWorkspace& ws, double t, double cj, double h, cons
   for (int c = 0; c < nv; ++c) {
     const Joint& j = model.joints[A.column_body[c]];
     const int coord = j.idx_q + (c - j.idx_v);  // the coordinate whose weight scales the increment
-    const double inc = increment(y[coord], yp[coord], h, ewt[coord]);
+    const double inc = dae_increment(y[coord], yp[coord], h, ewt[coord]);
     move_along_column(ws, c, true, cj, inc);
     A.q = q + inc * A.T.col(c);  // q moved along the column to first order
     moved_parts(ws, t, inc, A.q, v, ws.u, z, nc > 0 ? lambda : nullptr, A.tangent.col(c).head(nv + nz));
@@ -267,7 +258,7 @@ bool dae_jacobian_analytic(DaeWorkspace& ws, double t, double cj, double h, cons
 
   // v-columns, with v' moved by cj times the increment (as IDA differences them).
   for (int c = 0; c < nv; ++c) {
-    const double inc = increment(y[L.iv() + c], yp[L.iv() + c], h, ewt[L.iv() + c]);
+    const double inc = dae_increment(y[L.iv() + c], yp[L.iv() + c], h, ewt[L.iv() + c]);
     move_along_column(ws, c, false, cj, inc);
     A.v = v;
     A.v[c] += inc;
@@ -281,7 +272,7 @@ bool dae_jacobian_analytic(DaeWorkspace& ws, double t, double cj, double h, cons
   put_back_bodies(ws);
   A.z = Eigen::Map<const VectorX>(z, nz);
   for (int k = 0; k < nz; ++k) {
-    const double inc = increment(z[k], yp[L.iz() + k], h, ewt[L.iz() + k]);
+    const double inc = dae_increment(z[k], yp[L.iz() + k], h, ewt[L.iz() + k]);
     A.z[k] += inc;
     effective_inputs(sys, ws.inputs, ws.p, t, A.z.data(), A.u);
     moved_parts(ws, t, inc, q, v, A.u, A.z.data(), nullptr, jac.col(L.iz() + k).segment(L.iv(), nv + nz));

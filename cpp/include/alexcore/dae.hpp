@@ -141,6 +141,11 @@ bool dae_jacobian(DaeWorkspace& ws, double t, double cj, double h, const double*
 bool dae_jacobian_analytic(DaeWorkspace& ws, double t, double cj, double h, const double* y, const double* yp,
                            const double* ewt, double* J);
 
+// IDA's difference increment for y_j (idaDlsDenseDQJac), signed along the
+// motion (h y'), so that at a kink both matrices take the same one-sided
+// derivative.
+double dae_increment(double y, double yp, double h, double ewt);
+
 // The lambda and mu columns of the iteration matrix, exact in both methods
 // (F is linear in the multipliers and free of their rates); G is the
 // constraint Jacobian at y's q.
