@@ -129,6 +129,7 @@ void bind_estimation(nb::module_& m) {
       .def(nb::init<>())
       .def_rw("max_outer_iterations", &EstimatorOptions::max_outer_iterations)
       .def_rw("max_iterations", &EstimatorOptions::max_iterations)
+      .def_rw("max_total_iterations", &EstimatorOptions::max_total_iterations)
       .def_rw("tolerance", &EstimatorOptions::tolerance)
       .def_rw("decrement_tolerance", &EstimatorOptions::decrement_tolerance)
       .def_rw("rejected_step_decrement", &EstimatorOptions::rejected_step_decrement)

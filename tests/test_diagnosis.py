@@ -89,8 +89,10 @@ def test_verdict_names_the_true_effects_and_nothing_else(name, no_truth):
             assert c["input_driven_share"] > CONFIG["candidates"]["turbulence"]["max_input_driven"]
             continue
         assert c["holdout_cost"] is not None, (c["effect"], c.get("error"))
+        if c["effect"] != "turbulence":   # a refit: converged within its iteration budget, or judged where it ended
+            assert isinstance(c["converged"], bool)
         if c.get("stopped"):   # run far outside its range (line_elasticity on the nominal pair): never named
-            assert not c["plausible"] and all(p["std"] is None for p in c["params"].values())
+            assert not c["plausible"] and not c["converged"] and all(p["std"] is None for p in c["params"].values())
         assert abs(c["shrink"] - (1 - c["holdout_cost"] / report["baseline"]["holdout_cost"])) < 1e-12
     # The cumulative shrink is against the baseline, each step's against the step before.
     cost = report["baseline"]["holdout_cost"]
@@ -170,6 +172,7 @@ def test_a_refit_far_outside_the_plausible_range_is_stopped_and_says_so(no_truth
     assert entry["stopped"] and not entry["plausible"] and entry["implausible"][0].startswith("refit stopped")
     assert entry["params"]["scale"]["std"] is None and 3.75 < entry["params"]["scale"]["value"] < 4.07
     assert out["iterations"] < 8 and out["fitted"]["apparent_mass.scale"] == entry["params"]["scale"]["value"]
+    assert not entry["converged"]
 
 
 def test_the_cause_in_another_model_form_stays_named_beside_an_unexplained_gap(no_truth):

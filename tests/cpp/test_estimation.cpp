@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <functional>
 #include <random>
 #include <utility>
 
@@ -345,19 +346,28 @@ TEST(OutputError, EveryPointKeepsTheCostOfItsFirstSimulation) {
   }
 }
 
-TEST(OutputError, GaussNewtonDecrementEndsTheRunWithoutMovingTheEstimate) {
+namespace {
+// The short-period doublet fitted from 1.3 x the truth, R fixed at the noise, with options set.
+EstimationResult fit_short_period(const std::function<void(OutputErrorOptions&)>& set) {
   const StateSpaceRecord rec = doublet(0.05);
   const MatrixX Y = measure(rec, 11);
   const VectorX theta0 = 1.3 * kTrue;
+  StateSpaceSimulator sim(std::make_shared<ShortPeriod>(), rec, theta0, VectorX::Zero(2), {0, 1, 2, 3}, {});
+  OutputErrorOptions o;
+  o.R = kNoise.cwiseAbs2();
+  o.estimate_R = false;
+  set(o);
+  return estimate_output_error(sim, Y, theta0, o);
+}
+}  // namespace
+
+TEST(OutputError, GaussNewtonDecrementEndsTheRunWithoutMovingTheEstimate) {
   EstimationResult results[2];
   for (int k = 0; k < 2; ++k) {
-    StateSpaceSimulator sim(std::make_shared<ShortPeriod>(), rec, theta0, VectorX::Zero(2), {0, 1, 2, 3}, {});
-    OutputErrorOptions o;
-    o.R = kNoise.cwiseAbs2();
-    o.estimate_R = false;
-    o.tolerance = 1e-12;  // the plain run goes on to the parameter tolerance
-    o.decrement_tolerance = k == 0 ? 0.0 : 0.05;
-    results[k] = estimate_output_error(sim, Y, theta0, o);
+    results[k] = fit_short_period([&](OutputErrorOptions& o) {
+      o.tolerance = 1e-12;  // the plain run goes on to the parameter tolerance
+      o.decrement_tolerance = k == 0 ? 0.0 : 0.05;
+    });
     ASSERT_TRUE(results[k].converged) << results[k].message;
   }
   const EstimationResult &plain = results[0], &dec = results[1];
@@ -367,6 +377,26 @@ TEST(OutputError, GaussNewtonDecrementEndsTheRunWithoutMovingTheEstimate) {
   EXPECT_GT(dec.history.front().decrement, 1.0);  // far from the optimum at the start
   for (int i = 0; i < 4; ++i)
     EXPECT_LT(std::abs(dec.theta[i] - plain.theta[i]), 0.3 * plain.cramer_rao.std[i]) << "parameter " << i;
+}
+
+TEST(OutputError, TheIterationBudgetCountsOverAllLevenbergMarquardtRuns) {
+  // R fixed: a run that ends at its max_iterations is followed by another, so only the
+  // budget bounds the fit as a whole.
+  EstimationResult results[2];
+  for (int k = 0; k < 2; ++k)
+    results[k] = fit_short_period([&](OutputErrorOptions& o) {
+      o.max_iterations = 2;
+      o.max_total_iterations = k == 0 ? 0 : 3;
+    });
+  const EstimationResult &open = results[0], &budget = results[1];
+  ASSERT_TRUE(open.converged) << open.message;
+  ASSERT_GT(open.iterations, 3);
+  ASSERT_GT(open.outer_iterations, 1);
+  EXPECT_FALSE(budget.converged);
+  EXPECT_EQ(budget.iterations, 3);
+  EXPECT_EQ(budget.outer_iterations, 2);  // 2 + 1
+  EXPECT_NE(budget.message.find("budget of 3 Levenberg-Marquardt iterations"), std::string::npos) << budget.message;
+  EXPECT_GT((budget.theta - 1.3 * kTrue).norm(), 0.0);
 }
 
 // The corrected Cramer-Rao middle term against SIDPAC's double loop over all sample pairs.

@@ -307,6 +307,9 @@ EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& t
 
   std::string last_run;
   for (int outer = 0; outer < options.max_outer_iterations; ++outer) {
+    const int budget = options.max_total_iterations > 0 ? options.max_total_iterations - result.iterations
+                                                        : options.max_iterations;
+    if (budget <= 0) break;
     result.outer_iterations = outer + 1;
     ceres::Problem::Options po;
     po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -330,7 +333,7 @@ EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& t
     so.minimizer_type = ceres::TRUST_REGION;
     so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
     so.linear_solver_type = ceres::DENSE_QR;
-    so.max_num_iterations = options.max_iterations;
+    so.max_num_iterations = std::min(options.max_iterations, budget);
     so.function_tolerance = 1e-15;
     so.parameter_tolerance = 1e-10;
     so.gradient_tolerance = 1e-12;
@@ -361,9 +364,13 @@ EstimationResult estimate_by_relaxation(LikelihoodModel& model, const VectorX& t
     }
   }
   result.theta = theta;
-  result.message = (result.converged ? "converged" : "not converged after " +
-                                                         std::to_string(result.outer_iterations) +
-                                                         " noise updates") +
+  const bool out_of_budget = options.max_total_iterations > 0 && result.iterations >= options.max_total_iterations;
+  result.message = (result.converged ? std::string("converged")
+                    : out_of_budget  ? "not converged within its budget of " +
+                                          std::to_string(options.max_total_iterations) +
+                                          " Levenberg-Marquardt iterations"
+                                     : "not converged after " + std::to_string(result.outer_iterations) +
+                                          " noise updates") +
                    " (last Levenberg-Marquardt run: " + last_run + ")";
   if (!result.converged) result.warnings.push_back(result.message);
 

@@ -148,7 +148,9 @@ def start_worker() -> None:
 def refit(name, model_effects, train, holdout, start, channels, n_threads):
     """Worker: candidate `name` on top of `model_effects`, all their parameters and the nominal ones
     fitted from `start` (the step's values), unless stopped early (FarOut; its values at the stop, no
-    std). Top level with picklable arguments (local pool or Dask)."""
+    std), within diagnosis.toml's max_iterations over all its Levenberg-Marquardt runs (not
+    converged then: its values at the budget's end). Top level with picklable arguments (local
+    pool or Dask)."""
     t0 = time.perf_counter()
     effects = [e for e in model_effects if e != "turbulence"] + [name]   # gusts: the filter's, not the fit's
     params = list(CONFIG["nominal_parameters"])
@@ -164,11 +166,13 @@ def refit(name, model_effects, train, holdout, start, channels, n_threads):
     try:
         fit = fit_records(train, params=params, channels=channels, effects=specs,
                           start={**_fixed(effects), **first, **start}, bounds=bounds,
-                          max_iterations=CONFIG["max_iterations"], progress=watch, noise="record", n_threads=n_threads)
+                          max_iterations=CONFIG["max_iterations"], iteration_budget=CONFIG["max_iterations"],
+                          progress=watch, noise="record", n_threads=n_threads)
         fitted, std = fit.fitted_values, {n: p.std for n, p in fit.result.parameters.items()}
+        converged = fit.result.converged
     except Stopped:
-        fitted, std = dict(zip(watch.names, map(float, watch.theta))), {}
-    return {"fitted": fitted, "std": std, "stopped": watch.stopped,
+        fitted, std, converged = dict(zip(watch.names, map(float, watch.theta))), {}, False
+    return {"fitted": fitted, "std": std, "stopped": watch.stopped, "converged": converged,
             "holdout": [Y for _, _, Y in simulate_records(flight, holdout, fitted, channels, specs)],
             "iterations": watch.reports, "rejected": watch.rejected, "wall_s": time.perf_counter() - t0}
 
@@ -230,7 +234,7 @@ def judge(name, out, model: Model, blks, channels) -> tuple[dict, Model]:
         "masking_sigma": {n: (fitted[n] - model.fitted[n]) / max(model.std.get(n, 0.0), 1e-300)
                           for n in CONFIG["nominal_parameters"]},
         "channel_step_shrink": dict(zip(channels, map(float, 1.0 - st.channel_costs(z) / st.channel_costs(model.z)))),
-        "wall_s": out["wall_s"]}
+        "converged": out["converged"], "wall_s": out["wall_s"]}
     if out["stopped"]:
         entry["stopped"] = True
     return entry, new

@@ -134,7 +134,7 @@ def _baseline(train, holdout, channels, say) -> tuple[cd.Model, dict]:
     nominal = list(CONFIG["nominal_parameters"])
     say(f"baseline: fitting {', '.join(nominal)} to {len(train)} training record(s) on {len(channels)} channels")
     base = fit_records(train, params=nominal, channels=channels, max_iterations=CONFIG["max_iterations"],
-                       progress=False, noise="record")
+                       iteration_budget=CONFIG["max_iterations"], progress=False, noise="record")
     model = cd.Model([], dict(base.fitted_values), {n: p.std for n, p in base.result.parameters.items()}, train,
                      simulate_records(Flight.build(), holdout, base.fitted_values, channels), channels)
     info = {"holdout_cost": st.cost(model.z), "train_cost": st.cost(st.z2(model.train, channels)),

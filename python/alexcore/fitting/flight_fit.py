@@ -164,9 +164,10 @@ def holdout_statistics(flight: Flight, records, fitted: dict, channels: list[str
     return out
 
 
-def estimator_options(fitted, channels, recs, theta0, bounds, max_iterations, n_threads):
+def estimator_options(fitted, channels, recs, theta0, bounds, max_iterations, n_threads, iteration_budget=None):
     """The estimator's options of a flight fit (data/fitting.toml), with bounds {name: (lo, hi)}
-    (None: open) checked against the start theta0."""
+    (None: open) checked against the start theta0; iteration_budget: Levenberg-Marquardt
+    iterations of the whole fit, over all its runs (None: none)."""
     cfg = settings("fitting")
     opts = _core.OutputErrorOptions()
     opts.parameter_names = fitted
@@ -174,6 +175,7 @@ def estimator_options(fitted, channels, recs, theta0, bounds, max_iterations, n_
     set_record_layout(opts, [rec.t for rec in recs])
     opts.max_iterations = int(max_iterations or cfg["max_iterations"])
     opts.max_outer_iterations = int(cfg["max_noise_updates"])
+    opts.max_total_iterations = int(iteration_budget or 0)
     opts.tolerance = float(cfg["tolerance"])
     opts.decrement_tolerance = float(cfg["decrement_tolerance"])
     opts.rejected_step_decrement = float(cfg["rejected_step_decrement"])
@@ -195,7 +197,8 @@ def estimator_options(fitted, channels, recs, theta0, bounds, max_iterations, n_
 
 def fit_records(records, params="lateral", channels=None, effects=(), holdout=(), bounds=None,
                 start: dict | None = None, max_iterations: int | None = None, progress=True,
-                noise: str = "estimate", n_threads: int | None = None, jacobian: str | None = None) -> FlightFit:
+                noise: str = "estimate", n_threads: int | None = None, jacobian: str | None = None,
+                iteration_budget: int | None = None) -> FlightFit:
     """Output-error fit of the named parameters (or groups: "lateral",
     "longitudinal") to one or several records at once (shared parameters).
     effects: effect specs (as parse_effects) switched on in the model; their
@@ -203,7 +206,10 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     n_threads: threads for the Jacobian, sensitivity runs or difference columns (None: the
     cores this process may run on; threads beyond the cores only repeat work, each
     sensitivity thread integrates the states again).
-    jacobian: "sensitivities" (IDAS) or "differences" (None: data/fitting.toml)."""
+    jacobian: "sensitivities" (IDAS) or "differences" (None: data/fitting.toml).
+    iteration_budget: Levenberg-Marquardt iterations of the whole fit, rejected trial steps
+    included, over all its runs (a run restarts when a parameter settles on a bound, and after
+    each noise update); None: max_iterations per run only."""
     cfg = settings("fitting")
     recs, holdout = _records(records), _records(holdout)
     check_distinct(recs, holdout)
@@ -225,7 +231,7 @@ def fit_records(records, params="lateral", channels=None, effects=(), holdout=()
     p0 = flight.parameter_vector()
     names = list(flight.system.parameter_names)
     theta0 = np.array([p0[names.index(n)] if n in names else float((start or {}).get(n, 0.0)) for n in fitted])
-    opts = estimator_options(fitted, channels, recs, theta0, bounds, max_iterations, n_threads)
+    opts = estimator_options(fitted, channels, recs, theta0, bounds, max_iterations, n_threads, iteration_budget)
     if noise == "record":   # R fixed at the records' stated sensor noise: one Levenberg-Marquardt run
         opts.R = np.array([recs[0].noise_std[c] ** 2 for c in channels])
         opts.estimate_R = False

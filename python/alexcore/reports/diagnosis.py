@@ -92,11 +92,14 @@ def _candidate_rows(cands) -> str:
     at = lambda c: " at the stop" if c.get("stopped") else ""
     cost = lambda c: "" if c["holdout_cost"] is None else f"{c['holdout_cost']:.4g}{at(c)}"
     std = lambda p: "" if p["std"] is None else f" ± {p['std']:.2g}"
+    note = lambda c: (c.get("error") or c.get("skipped") or "; ".join(
+        c.get("implausible", []) + (["refit not converged within its iteration budget (values at its end)"]
+                                    if c.get("converged") is False and not c.get("stopped") else [])))
     return "".join(
         f"<tr><td>{html.escape(c['effect'])}</td><td>{cost(c)}</td><td>{c['step_shrink']:+.3f}{at(c)}</td>"
         f"<td>{'yes' if c['significant'] else 'no'}</td><td>{'yes' if c.get('plausible') else 'no'}</td><td>"
         + html.escape(", ".join(f"{k} = {p['value']:.4g}{std(p)}" for k, p in c.get("params", {}).items()))
-        + "</td><td>" + html.escape(c.get("error") or c.get("skipped") or "; ".join(c.get("implausible", [])))
+        + "</td><td>" + html.escape(note(c))
         + "</td></tr>"
         for c in cands)
 

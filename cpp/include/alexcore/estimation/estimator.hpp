@@ -19,6 +19,10 @@ enum class FiniteDifference { Forward, Central };
 struct EstimatorOptions {
   int max_outer_iterations = 25;  // noise-covariance updates
   int max_iterations = 10;        // Levenberg-Marquardt iterations between two updates
+  // Levenberg-Marquardt iterations of the whole fit, rejected trial steps included, over all
+  // its runs (a run also restarts when a parameter settles on a bound); 0: no budget but
+  // the two above.
+  int max_total_iterations = 0;
   double tolerance = 1e-6;        // relative change of the negative log-likelihood
   // Also converged when the Gauss-Newton decrement (the decrease of the
   // negative log-likelihood that the full Gauss-Newton step predicts) falls
