@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, partial
 
 import numpy as np
 
@@ -18,7 +18,7 @@ from ..mechanics.effects import Effect, registry
 from ..mechanics.flight import Flight
 from . import statistics as st
 from .settings import ALL_EFFECTS, CONFIG
-from .turbulence import GustFilter, gap_reference, judge_turbulence
+from .turbulence import GustFilter, gap_reference, judge_turbulence, replicate_measurements
 
 
 @dataclass
@@ -46,17 +46,22 @@ class Model:
         effects = [e for e in self.effects if e != "turbulence"]   # gusts: the filter's, not the simulation's
         return simulate_records(flight_of(effects), self.records, self.fitted, self.channels, effect_specs(effects))
 
-    @cached_property
-    def gap_reference(self):
+    def gap_reference(self, pool=None):
         """With turbulence: the remaining-gap ratios of [unexplained] gap_replicates flights this model
-        makes itself (turbulence.gap_reference); None without."""
+        makes itself (turbulence.gap_reference), their flights dealt out over the executor `pool`
+        if given (gap_replicate); None without. Made once."""
         if self.gusts is None:
             return None
-        cfg = CONFIG["unexplained"]
-        return gap_reference(flight_of(self.effects, self.fitted),
-                             [e for e in effect_specs(self.effects, self.fitted) if e.side == "measurement"],
-                             self.gusts, [rec for rec, _, _ in self.holdout], int(cfg["gap_replicates"]),
-                             float(cfg["gap_gust_step_s"]), int(CONFIG["significance"]["seed"]))
+        if "_gap_reference" not in self.__dict__:
+            cfg = CONFIG["unexplained"]
+            records = [rec for rec, _, _ in self.holdout]
+            gust_step = float(cfg["gap_gust_step_s"])
+            fly = None if pool is None else (lambda streams, read: list(pool.map(
+                partial(gap_replicate, self.effects, self.fitted, self.gusts.sigma, records, read, gust_step), streams)))
+            self._gap_reference = gap_reference(
+                flight_of(self.effects, self.fitted), _sensor_effects(self.effects, self.fitted), self.gusts, records,
+                int(cfg["gap_replicates"]), gust_step, int(CONFIG["significance"]["seed"]), fly)
+        return self._gap_reference
 
     @cached_property
     def input_driven(self) -> dict:
@@ -92,6 +97,18 @@ def flight_of(effects, fitted=None) -> Flight:
     system = {k: v for k, v in (fitted or {}).items() if k not in SENSOR_PARAMETERS}
     return Flight.build(effects=effect_specs([e for e in effects if e != "turbulence"]),
                         params={**_fixed(effects), **system})
+
+
+def _sensor_effects(effects, fitted) -> list[Effect]:
+    return [e for e in effect_specs(effects, fitted) if e.side == "measurement"]
+
+
+def gap_replicate(effects, fitted, sigma, records, read, gust_step, stream):
+    """Worker: one replicate of the model with `effects` at `fitted` for its gap reference
+    (turbulence.replicate_measurements, from the random stream `stream`). Top level with
+    picklable arguments (local pool or Dask)."""
+    return replicate_measurements(flight_of(effects, fitted), _sensor_effects(effects, fitted), sigma, records, read,
+                                  gust_step, np.random.default_rng(stream))
 
 
 class Stopped(Exception):

@@ -73,11 +73,11 @@ def _gap_entry(gap, channels) -> dict:
     return entry
 
 
-def _gap(blks, model: cd.Model, rng) -> dict:
+def _gap(blks, model: cd.Model, rng, pool) -> dict:
     """The model's remaining gap for the verdict (statistics.remaining_gap), with turbulence against
-    the flights the model makes itself."""
+    the flights the model makes itself (flown on the pool's workers)."""
     return st.remaining_gap(blks, model.z, model.floors, rng,
-                            None if model.gusts is None else (lambda: model.gap_reference))
+                            None if model.gusts is None else (lambda: model.gap_reference(pool)))
 
 
 def _claimed(before: cd.Model, after: cd.Model, channels) -> list[str]:
@@ -203,7 +203,7 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
         model, baseline = _baseline(train, holdout, channels, say)
         blks = st.blocks(model.holdout, channels)
         rng = np.random.default_rng([CONFIG["significance"]["seed"], 99])
-        gap = _gap(blks, model, rng)
+        gap = _gap(blks, model, rng, pool)
         say(f"baseline hold-out cost {baseline['holdout_cost']:.4f} (1 = noise only), "
             f"{gap['ratio']:.3f} x the noise floor measured in the residuals")
         report = {"channels": channels, "skipped_candidates": skipped, "baseline": baseline,
@@ -246,34 +246,35 @@ def diagnose(train, holdout, effects=None, channels=None, progress=True, schedul
                 f"{steps[-1]['shrink']:+.3f}); remaining {gap['ratio']:.3f} x the noise floor")
             if not gap["significant"]:
                 break
-    stand = _validate(steps, models, channels)
-    reason = ("does not explain the misfit of the channels it claims ({}: {:.0f} % of their excess over the noise "
-              "floor removed)".format(", ".join(steps[stand]["claimed_channels"]), 100 * (steps[stand]["explained"] or 0))
-              if stand < len(steps) else None)
-    gap = _gap(blks, models[stand], rng)
-    if gap["significant"]:
-        # A process-side gap remains: a measurement-side effect (camera, lens, IMU) may be soaking
-        # up its slow part in the sensors it acts on, so it is not named.
-        k = next((k for k in range(stand) if side_of(steps[k]["effect"]) == "measurement"), stand)
-        if k < stand:
-            stand, reason = k, ("a measurement-side effect, named only when no gap remains: a model error "
-                                "elsewhere can look like it in the sensors it acts on")
-            gap = _gap(blks, models[stand], rng)
-    while gap["significant"] and "turbulence" not in models[stand].effects:
-        # A gap remains: an effect still named must not leave a gap where it acts having removed only
-        # part of the misfit there: it explains part of a misfit it does not cause. One that removed
-        # nearly all of it (gap_explained) is the cause, modelled in another form than the truth's,
-        # and stays named beside the unexplained remainder. (With turbulence the filter's innovations
-        # are not at the noise floor anyway, so the test would not tell.)
-        k = next((k for k in range(stand)
-                  if _leaves_a_gap(models[stand], steps[k]["claimed_channels"], blks, channels, rng)
-                  and _explained(models[k], models[stand], steps[k]["claimed_channels"], channels)
-                  < CONFIG["attribution"]["gap_explained"]), None)
-        if k is None:
-            break
-        stand, reason = k, (f"a gap remains in the channels it claims ({', '.join(steps[k]['claimed_channels'])}): "
-                            "it explains only part of a misfit it does not cause")
-        gap = _gap(blks, models[stand], rng)
+        stand = _validate(steps, models, channels)
+        reason = ("does not explain the misfit of the channels it claims ({}: {:.0f} % of their excess over the "
+                  "noise floor removed)".format(", ".join(steps[stand]["claimed_channels"]),
+                                                100 * (steps[stand]["explained"] or 0))
+                  if stand < len(steps) else None)
+        gap = _gap(blks, models[stand], rng, pool)
+        if gap["significant"]:
+            # A process-side gap remains: a measurement-side effect (camera, lens, IMU) may be soaking
+            # up its slow part in the sensors it acts on, so it is not named.
+            k = next((k for k in range(stand) if side_of(steps[k]["effect"]) == "measurement"), stand)
+            if k < stand:
+                stand, reason = k, ("a measurement-side effect, named only when no gap remains: a model error "
+                                    "elsewhere can look like it in the sensors it acts on")
+                gap = _gap(blks, models[stand], rng, pool)
+        while gap["significant"] and "turbulence" not in models[stand].effects:
+            # A gap remains: an effect still named must not leave a gap where it acts having removed only
+            # part of the misfit there: it explains part of a misfit it does not cause. One that removed
+            # nearly all of it (gap_explained) is the cause, modelled in another form than the truth's,
+            # and stays named beside the unexplained remainder. (With turbulence the filter's innovations
+            # are not at the noise floor anyway, so the test would not tell.)
+            k = next((k for k in range(stand)
+                      if _leaves_a_gap(models[stand], steps[k]["claimed_channels"], blks, channels, rng)
+                      and _explained(models[k], models[stand], steps[k]["claimed_channels"], channels)
+                      < CONFIG["attribution"]["gap_explained"]), None)
+            if k is None:
+                break
+            stand, reason = k, (f"a gap remains in the channels it claims ({', '.join(steps[k]['claimed_channels'])}): "
+                                "it explains only part of a misfit it does not cause")
+            gap = _gap(blks, models[stand], rng, pool)
     final = models[stand]
     for step in steps[stand:]:
         step["rejected"] = reason if step is steps[stand] else "after a rejected step"

@@ -282,42 +282,59 @@ def _hessian(f, x, fx, h):
     return H
 
 
+def replicate_measurements(flight: Flight, sensor_effects, sigma, records, read, gust_step: float,
+                           rng) -> list | None:
+    """One replicate of gap_reference: each record flown again by the model with fresh Dryden gusts
+    at the intensities sigma (drawn every gust_step seconds and interpolated linearly: the
+    integrator stops at every kink of the inputs), the records' noise_std added where the record
+    has samples; the measured channels `read` per record, or None when the gusts make a flight
+    diverge."""
+    trim = flight.trim()
+    unit = np.asarray(_core.dryden_scales(10.0, flight.altitude(trim))["sigma"], float)   # sigma_w = 1 m/s
+    out = []
+    try:
+        for rec in records:
+            t = rec.t - rec.t[0]
+            g = _core.turbulence_series(10.0, flight.altitude(trim), trim.airspeed, gust_step,
+                                        float(t[-1]) + gust_step, int(rng.integers(2 ** 63))) / unit * sigma
+            tg = gust_step * np.arange(len(g))
+            g = np.column_stack([np.interp(t, tg, g[:, i]) for i in range(3)])
+            Y = record_simulator(flight, rec, [], read, sensor_effects, gusts=g).simulate(np.zeros(0))
+            M = Y + rng.standard_normal(Y.shape) * np.array([rec.noise_std.get(c, 0.0) for c in read])
+            M[np.isnan(np.column_stack([rec.channel(c) for c in read]))] = np.nan
+            out.append(M)
+    except (RuntimeError, ValueError):
+        return None
+    return out
+
+
 def gap_reference(flight: Flight, sensor_effects, gusts: GustFilter, records, n: int, gust_step: float,
-                  seed: int) -> np.ndarray:
+                  seed: int, replicates=None) -> np.ndarray:
     """The remaining-gap ratios (statistics.remaining_gap: the filter's noise-normalised innovations
-    over their own white part) of flights the model makes itself: each hold-out record flown again
-    by the model with fresh Dryden gusts at the fitted intensities, the records' noise_std added
-    where the record has samples, its residual against the model's gust-free flight put through the
-    same filter; n such replicates of all records (those that fly). The filter is linear about the
-    gust-free flight, so its innovations are not white where the gusts carry the flight out of the
-    linear range (strong gusts, the heading's drift): a measured ratio inside these is what the
-    model leaves. The gusts are drawn every gust_step seconds and interpolated linearly: the
-    integrator stops at every kink of the inputs (docs/diagnosis.md)."""
+    over their own white part) of flights the model makes itself: n replicates of all hold-out
+    records (replicate_measurements, one random stream each from `seed`; those that fly), each
+    residual against the model's gust-free flight put through the same filter. The filter is linear
+    about the gust-free flight, so its innovations are not white where the gusts carry the flight
+    out of the linear range (strong gusts, the heading's drift): a measured ratio inside these is
+    what the model leaves. replicates(streams, read): the replicates' measurements, one list per
+    stream (default: flown here, one after the other; the diagnosis deals them out over its
+    workers, candidates.gap_replicate) (docs/diagnosis.md)."""
     channels = list(gusts.channels)
     read = channels + ([] if "psi" in channels else ["psi"])
-    trim = flight.trim()
-    scales = _core.dryden_scales(10.0, flight.altitude(trim))   # sigma_w = 1 m/s
-    unit = np.asarray(scales["sigma"], float)
-    rng = np.random.default_rng(seed)
+    streams = np.random.SeedSequence(seed).spawn(n)
+    if replicates is None:
+        replicates = lambda ss, rd: [replicate_measurements(flight, sensor_effects, gusts.sigma, records, rd, gust_step,
+                                                            np.random.default_rng(s)) for s in ss]
     nominal = [record_simulator(flight, rec, [], read, sensor_effects).simulate(np.zeros(0)) for rec in records]
+    j = [read.index(c) for c in channels]
     ratios = []
-    for _ in range(n):
-        runs = []
-        try:
-            for k, (rec, Y0) in enumerate(zip(records, nominal)):
-                t = rec.t - rec.t[0]
-                g = _core.turbulence_series(10.0, flight.altitude(trim), trim.airspeed, gust_step,
-                                            float(t[-1]) + gust_step, int(rng.integers(2 ** 63))) / unit * gusts.sigma
-                tg = gust_step * np.arange(len(g))
-                g = np.column_stack([np.interp(t, tg, g[:, i]) for i in range(3)])
-                Y = record_simulator(flight, rec, [], read, sensor_effects, gusts=g).simulate(np.zeros(0))
-                M = Y + rng.standard_normal(Y.shape) * np.array([rec.noise_std.get(c, 0.0) for c in read])
-                M[np.isnan(np.column_stack([rec.channel(c) for c in read]))] = np.nan
-                j = [read.index(c) for c in channels]
-                _, nu = gusts.innovations(k, rec, M[:, j], Y0[:, j], psi=M[:, read.index("psi")])
-                runs.append((rec, nu, np.zeros_like(nu)))
-        except (RuntimeError, ValueError):   # a flight the gusts make diverge: no replicate
+    for measured in replicates(streams, read):
+        if measured is None:   # a flight the gusts make diverge: no replicate
             continue
+        runs = []
+        for k, (rec, M, Y0) in enumerate(zip(records, measured, nominal)):
+            _, nu = gusts.innovations(k, rec, M[:, j], Y0[:, j], psi=M[:, read.index("psi")])
+            runs.append((rec, nu, np.zeros_like(nu)))
         z = z2(runs, channels)
         ratios.append(sum(map(np.nansum, z)) / sum(map(np.nansum, floor_z(z, noise_floor(runs, channels)))))
     return np.array(ratios)
