@@ -320,6 +320,21 @@ def test_dask_scheduler_gives_the_local_result(no_truth):
     assert costs(report) == pytest.approx(costs(local), rel=1e-9)
 
 
+def test_the_gap_reference_is_the_same_on_dask_as_on_the_local_pool(no_truth):
+    """With turbulence in the model its gap reference's replicate flights go to the workers, each
+    from its own random stream: the ratios do not depend on the executor or on which worker
+    finishes first."""
+    from dask.distributed import LocalCluster
+    kw = dict(effects=["turbulence", "steady_wind"], progress=False, max_steps=1)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        report = diagnose(*pair("turbulence"), scheduler=cluster.scheduler_address, **kw).report
+    local = diagnose(*pair("turbulence"), **kw).report
+    assert [e["effect"] for e in local["verdict"]["effects"]] == ["turbulence"]
+    ratios = local["verdict"]["remaining_gap"]["reference_ratios"]
+    assert len(ratios) == CONFIG["unexplained"]["gap_replicates"] and len(set(ratios)) == len(ratios)
+    assert report["verdict"]["remaining_gap"]["reference_ratios"] == ratios
+
+
 def test_a_record_given_as_its_own_holdout_is_refused():
     train, _ = pair("nominal")
     with pytest.raises(RecordError, match="given once"):
