@@ -14,7 +14,7 @@ import numpy as np
 
 from ..fitting.flight_fit import SENSOR_PARAMETERS, _parameter_names, fit_records, simulate_records
 from ..interrupts import ignore_sigint
-from ..mechanics.effects import Effect, registry
+from ..mechanics.effects import Effect, measurement_effects, registry
 from ..mechanics.flight import Flight
 from . import statistics as st
 from .settings import ALL_EFFECTS, CONFIG
@@ -46,21 +46,21 @@ class Model:
         effects = [e for e in self.effects if e != "turbulence"]   # gusts: the filter's, not the simulation's
         return simulate_records(flight_of(effects), self.records, self.fitted, self.channels, effect_specs(effects))
 
-    def gap_reference(self, pool=None):
+    def gap_reference(self, pool):
         """With turbulence: the remaining-gap ratios of [unexplained] gap_replicates flights this model
         makes itself (turbulence.gap_reference), their flights dealt out over the executor `pool`
-        if given (gap_replicate); None without. Made once."""
+        (gap_replicate); None without. Made once."""
         if self.gusts is None:
             return None
         if "_gap_reference" not in self.__dict__:
             cfg = CONFIG["unexplained"]
             records = [rec for rec, _, _ in self.holdout]
             gust_step = float(cfg["gap_gust_step_s"])
-            fly = None if pool is None else (lambda streams, read: list(pool.map(
-                partial(gap_replicate, self.effects, self.fitted, self.gusts.sigma, records, read, gust_step), streams)))
+            fly = lambda streams, read: list(pool.map(
+                partial(gap_replicate, self.effects, self.fitted, self.gusts.sigma, records, read, gust_step), streams))
             self._gap_reference = gap_reference(
-                flight_of(self.effects, self.fitted), _sensor_effects(self.effects, self.fitted), self.gusts, records,
-                int(cfg["gap_replicates"]), gust_step, int(CONFIG["significance"]["seed"]), fly)
+                flight_of(self.effects, self.fitted), measurement_effects(effect_specs(self.effects, self.fitted)),
+                self.gusts, records, int(cfg["gap_replicates"]), int(CONFIG["significance"]["seed"]), fly)
         return self._gap_reference
 
     @cached_property
@@ -99,16 +99,12 @@ def flight_of(effects, fitted=None) -> Flight:
                         params={**_fixed(effects), **system})
 
 
-def _sensor_effects(effects, fitted) -> list[Effect]:
-    return [e for e in effect_specs(effects, fitted) if e.side == "measurement"]
-
-
 def gap_replicate(effects, fitted, sigma, records, read, gust_step, stream):
     """Worker: one replicate of the model with `effects` at `fitted` for its gap reference
     (turbulence.replicate_measurements, from the random stream `stream`). Top level with
     picklable arguments (local pool or Dask)."""
-    return replicate_measurements(flight_of(effects, fitted), _sensor_effects(effects, fitted), sigma, records, read,
-                                  gust_step, np.random.default_rng(stream))
+    return replicate_measurements(flight_of(effects, fitted), measurement_effects(effect_specs(effects, fitted)), sigma,
+                                  records, read, gust_step, np.random.default_rng(stream))
 
 
 class Stopped(Exception):
@@ -279,7 +275,7 @@ def turbulence(model: Model, blks, channels, say) -> tuple[dict, Model | None]:
                 "skipped": f"input-driven share {driven['share']:.2f} above {tcfg['max_input_driven']}: "
                            f"the residual repeats with the inputs, so gusts cannot be its cause"}, None
     rng = np.random.default_rng([sig["seed"], ALL_EFFECTS.index("turbulence"), len(model.effects)])
-    sensor_effects = [e for e in effect_specs(model.effects, model.fitted) if e.side == "measurement"]
+    sensor_effects = measurement_effects(effect_specs(model.effects, model.fitted))
     try:
         runs, info, gusts = judge_turbulence(flight_of(model.effects, model.fitted), sensor_effects, model.train,
                                              model.holdout, channels, tcfg)

@@ -308,8 +308,8 @@ def replicate_measurements(flight: Flight, sensor_effects, sigma, records, read,
     return out
 
 
-def gap_reference(flight: Flight, sensor_effects, gusts: GustFilter, records, n: int, gust_step: float,
-                  seed: int, replicates=None) -> np.ndarray:
+def gap_reference(flight: Flight, sensor_effects, gusts: GustFilter, records, n: int, seed: int,
+                  replicates) -> np.ndarray:
     """The remaining-gap ratios (statistics.remaining_gap: the filter's noise-normalised innovations
     over their own white part) of flights the model makes itself: n replicates of all hold-out
     records (replicate_measurements, one random stream each from `seed`; those that fly), each
@@ -317,14 +317,11 @@ def gap_reference(flight: Flight, sensor_effects, gusts: GustFilter, records, n:
     about the gust-free flight, so its innovations are not white where the gusts carry the flight
     out of the linear range (strong gusts, the heading's drift): a measured ratio inside these is
     what the model leaves. replicates(streams, read): the replicates' measurements, one list per
-    stream (default: flown here, one after the other; the diagnosis deals them out over its
-    workers, candidates.gap_replicate) (docs/diagnosis.md)."""
+    stream (the diagnosis deals them out over its workers, candidates.gap_replicate)
+    (docs/diagnosis.md)."""
     channels = list(gusts.channels)
     read = channels + ([] if "psi" in channels else ["psi"])
     streams = np.random.SeedSequence(seed).spawn(n)
-    if replicates is None:
-        replicates = lambda ss, rd: [replicate_measurements(flight, sensor_effects, gusts.sigma, records, rd, gust_step,
-                                                            np.random.default_rng(s)) for s in ss]
     nominal = [record_simulator(flight, rec, [], read, sensor_effects).simulate(np.zeros(0)) for rec in records]
     j = [read.index(c) for c in channels]
     ratios = []
