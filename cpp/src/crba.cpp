@@ -1,33 +1,25 @@
+// The composite rigid-body algorithm in the world frame, as Pinocchio's crba:
+// the composite inertias add without transforms, and each joint's rows over
+// its subtree are one product with the world motion columns data.J, which
+// forward kinematics already holds.
 #include "alexcore/algorithms.hpp"
+#include "composite_rows.hpp"
 
 namespace alexcore {
 
 const MatrixX& crba(const Model& model, Data& data, const VectorX& q) {
   forward_kinematics(model, data, q);
-  for (int i = 0; i < model.nbodies(); ++i) data.Ycrb[i] = model.bodies[i].inertia;
-  MatrixX& M = data.M;
-  M.setZero(model.nv, model.nv);
-  for (int i = model.nbodies() - 1; i >= 0; --i) {
-    const Joint& ji = model.joints[i];
-    // Column c of joint i: the composite body's force for motion S_c, then the
-    // same force seen from each ancestor k, projected onto k's motions.
-    for (int c = 0; c < ji.nv; ++c) {
-      const int col = ji.idx_v + c;
-      Force F = data.Ycrb[i] * Motion(data.S[i].col(c));
-      joint_project(ji, data.S[i], F, M.col(col));
-      for (int k = i; model.joints[k].parent >= 0;) {
-        F = data.liMi[k].act_force(F);
-        k = model.joints[k].parent;
-        const Joint& jk = model.joints[k];
-        joint_project(jk, data.S[k], F, M.col(col));
-        for (int r = jk.idx_v; r < jk.idx_v + jk.nv; ++r) M(col, r) = M(r, col);
-      }
-    }
-    for (int r = ji.idx_v; r < ji.idx_v + ji.nv; ++r)  // the diagonal block exactly symmetric
-      for (int c = r + 1; c < ji.idx_v + ji.nv; ++c) M(r, c) = M(c, r) = 0.5 * (M(r, c) + M(c, r));
-    if (ji.parent >= 0) data.Ycrb[ji.parent] += data.Ycrb[i].transformed(data.liMi[i]);
+  const int n = model.nbodies();
+  for (int i = 0; i < n; ++i) data.oYcrb[i] = model.bodies[i].inertia.transformed(data.oMi[i]).matrix();
+  // Only ancestor-descendant pairs are filled; the rest stay zero.
+  data.M.setZero(model.nv, model.nv);
+  for (int i = n - 1; i >= 0; --i) {
+    const Joint& j = model.joints[i];
+    if (j.nv > 0) composite_rows(data, data.oYcrb[i], j.idx_v, j.nv, data.nv_subtree[i]);
+    if (j.parent >= 0) data.oYcrb[j.parent] += data.oYcrb[i];
   }
-  return M;
+  data.M.triangularView<Eigen::StrictlyLower>() = data.M.transpose();
+  return data.M;
 }
 
 }  // namespace alexcore

@@ -187,7 +187,6 @@ Data::Data(const Model& model)
       a(model.nbodies(), Motion::Zero()),
       cJ(model.nbodies(), Motion::Zero()),
       f(model.nbodies(), Force::Zero()),
-      Ycrb(model.nbodies()),
       Yc(model.nbodies(), Matrix6::Zero()),
       pA(model.nbodies(), Force::Zero()),
       U(model.nbodies()),

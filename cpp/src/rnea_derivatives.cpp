@@ -5,6 +5,7 @@
 // backward pass that accumulates composite inertias and forces and fills the
 // rows of each joint and of its subtree.
 #include "alexcore/algorithms.hpp"
+#include "composite_rows.hpp"
 
 namespace alexcore {
 
@@ -44,8 +45,7 @@ void backward_columns(Data& data, const Matrix6& Y, const Matrix6& dY, const For
   const int below = c0 + nc, nb = ns - nc;
   const auto Jc = data.J.middleCols(c0, nc);
   data.tau.segment(c0, nc).noalias() = Jc.transpose() * of;
-  data.dFda.middleCols(c0, nc).noalias() = Y.lazyProduct(Jc);
-  data.M.block(c0, c0, nc, ns).noalias() = Jc.transpose().lazyProduct(data.dFda.middleCols(c0, ns));
+  composite_rows(data, Y, c0, nc, ns);  // dFda = Y J and M
 
   data.dFdq.middleCols(c0, nc).noalias() =
       Y.lazyProduct(data.dAdq.middleCols(c0, nc)) + dY.lazyProduct(data.dVdq.middleCols(c0, nc));

@@ -88,7 +88,6 @@ struct Data {
   std::vector<Motion> a;     // spatial acceleration, body frame (gravity not included)
   std::vector<Motion> cJ;    // velocity-product acceleration S_dot v + v x (S v), body frame
   std::vector<Force> f;      // RNEA body forces
-  std::vector<Inertia> Ycrb; // CRBA composite rigid-body inertias
   std::vector<Matrix6> Yc;   // ABA articulated inertias
   std::vector<Force> pA;     // ABA bias forces
   std::vector<Matrix6x> U;   // ABA: Y S
@@ -107,7 +106,7 @@ struct Data {
   std::vector<int> nv_subtree;
   std::vector<Motion> ov, oa_gf;         // world velocity; acceleration minus gravity
   std::vector<Force> oh, of;             // world momentum; body force (composite in the backward pass)
-  std::vector<Matrix6> oYcrb, doYcrb;    // world (composite) inertia and its variation with ov
+  std::vector<Matrix6> oYcrb, doYcrb;    // world (composite) inertia (crba too) and its variation with ov
   Eigen::Matrix<double, 6, Eigen::Dynamic> dJ, dVdq, dAdq, dAdv, dFdq, dFdv, dFda, dYtJ;  // 6 x nv
   MatrixX dtau_dq, dtau_dv;  // nv x nv, q-derivative in the tangent space (q (+) dq)
   MatrixX Minv, ddq_dq, ddq_dv;
