@@ -125,10 +125,10 @@ def main():
 
     ratio = base[0] / fixed[0]
     print(f"\nratio baseline / alexcore (same objective, one core): {ratio:.1f} x wall, {base[1] / fixed[1]:.1f} x CPU")
-    print(f"target < 5 s on one core: {'met' if fixed[0] < 5 else 'NOT met'} ({fixed[0]:.1f} s with R = record noise, "
-          f"the baseline's objective; with R estimated {est[0]:.1f} s on one core, {both[0]:.1f} s on both)")
-    print(f"target >= 10x: {'met' if ratio >= 10 else 'NOT met'} ({ratio:.1f} x)")
-
+    print(f"target < 2 s on one core (issue 15): {'met' if fixed[0] < 2 else 'NOT met'} ({fixed[0]:.1f} s with "
+          f"R = record noise, the baseline's objective; with R estimated {est[0]:.1f} s on one core, "
+          f"{both[0]:.1f} s on both)")
+    print(f"target >= 20x the baseline (issue 15): {'met' if ratio >= 20 else 'NOT met'} ({ratio:.1f} x)")
 
 if __name__ == "__main__":
     main()
