@@ -130,5 +130,6 @@ def main():
           f"{both[0]:.1f} s on both)")
     print(f"target >= 20x the baseline (issue 15): {'met' if ratio >= 20 else 'NOT met'} ({ratio:.1f} x)")
 
+
 if __name__ == "__main__":
     main()
